@@ -1,0 +1,17 @@
+include(GoogleTest)
+find_package(GTest REQUIRED)
+# vild_add_test(name SOURCES ... LIBS ... LABELS ...): one gtest binary, tests discovered by CTest
+function(vild_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${VILD_SOURCE_ROOT})
+  target_compile_definitions(${name} PRIVATE
+    VILD_SHARED_DIR="${VILD_SOURCE_ROOT}/../shared"
+    VILD_BUILD_DIR="${CMAKE_BINARY_DIR}")
+  vild_set_warnings(${name})
+  if(NOT ARG_LABELS)
+    set(ARG_LABELS unit)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 120 PROPERTIES LABELS "${ARG_LABELS}")
+endfunction()

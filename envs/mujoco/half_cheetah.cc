@@ -1,0 +1,66 @@
+// HalfCheetah-v2 (env_spec.md section 1)
+#include <cmath>
+#include <limits>
+
+#include "envs/mujoco/mujoco_envs.h"
+
+namespace vild::envs {
+
+namespace {
+
+class HalfCheetah final : public MujocoEnv {
+ public:
+  HalfCheetah() : MujocoEnv(make_spec(), "half_cheetah", 5) {}
+
+  static EnvSpec make_spec() {
+    EnvSpec s;
+    s.id = "HalfCheetah-v2";
+    s.obs_dim = 17;
+    s.act_dim = 6;
+    s.act_low.assign(6, -1.f);
+    s.act_high.assign(6, 1.f);
+    s.max_episode_steps = 1000;
+    s.dt = 0.05;
+    s.frame_skip = 5;
+    s.backend = "mujoco";
+    s.reward_threshold = 4800;
+    return s;
+  }
+
+ protected:
+  void reset_impl(NumpyRandom& rng, double* obs) override {
+    reset_data();
+    const mjModel* m = model();
+    double qpos[9], qvel[9];
+    // qpos0 + U(-0.1, 0.1)^9, then 0.1 * N(0, 1)^9 (gym draw order)
+    for (int i = 0; i < 9; ++i) qpos[i] = m->qpos0[i] + rng.uniform(-0.1, 0.1);
+    for (int i = 0; i < 9; ++i) qvel[i] = 0.1 * rng.randn();
+    set_state(qpos, qvel);
+    observe(obs);
+  }
+
+  StepResult step_impl(const float* action, double* obs) override {
+    const double x_before = data()->qpos[0];
+    StepResult r;
+    r.unstable = !do_simulation(action);
+    const double x_after = data()->qpos[0];
+    double ctrl_cost = 0.0;
+    for (int i = 0; i < 6; ++i) ctrl_cost += static_cast<double>(action[i]) * action[i];
+    r.reward = (x_after - x_before) / spec().dt - 0.1 * ctrl_cost;
+    observe(obs);
+    return r;
+  }
+
+ private:
+  void observe(double* obs) const {
+    const mjData* d = data();
+    for (int i = 0; i < 8; ++i) obs[i] = d->qpos[i + 1];
+    for (int i = 0; i < 9; ++i) obs[8 + i] = d->qvel[i];
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Env> make_half_cheetah(const EnvOptions&) { return std::make_unique<HalfCheetah>(); }
+
+}  // namespace vild::envs

@@ -1,0 +1,65 @@
+// envs/mujoco/mujoco_env.h: the MuJoCo base of the gym 0.10.5 `*-v2` environments.
+//
+// Follows gym's MujocoEnv + mujoco-py 1.50 exactly (env_spec.md section 0.4-0.6): reset draws the
+// noise and calls mj_forward; step writes the raw action into ctrl and calls mj_step frame_skip
+// times with no mj_forward afterwards, so derived quantities (xpos, cinert, cvel, ...) are read
+// stale as gym reads them.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <mujoco/mujoco.h>
+
+#include "envs/env.h"
+
+namespace vild::envs {
+
+/// installs MuJoCo error/warning handlers that throw std::runtime_error instead of exit()ing
+void init_mujoco();
+
+/// a compiled model, shared read-only by every env of the same kind
+std::shared_ptr<const mjModel> load_model(const std::string& name);
+
+/// how cfrc_ext is refreshed after a step (env_spec.md 0.6.2)
+enum class CfrcVariant {
+  kNone,  // not needed by the env
+  kA,     // frame_skip x mj_step, then mj_rnePostConstraint (gym v4)
+  kB,     // last substep split: forward + rnePostConstraint before the RK4 update (1.50-like)
+};
+
+class MujocoEnv : public Env {
+ public:
+  MujocoEnv(EnvSpec spec, const std::string& model_name, int frame_skip,
+            CfrcVariant cfrc = CfrcVariant::kNone);
+  ~MujocoEnv() override;
+
+  const mjModel* model() const { return model_.get(); }
+  mjData* data() { return data_; }
+  const mjData* data() const { return data_; }
+
+  /// gym's set_state: qpos, qvel, then mj_forward (and rnePostConstraint if the env uses it)
+  void set_state(const double* qpos, const double* qvel);
+
+ protected:
+  /// ctrl = action, then frame_skip physics steps (with the cfrc variant); false if unstable
+  bool do_simulation(const float* action);
+  /// called by reset_impl of subclasses after they have drawn the noise: mj_resetData first
+  void reset_data();
+  /// the contact-force variant in use
+  CfrcVariant cfrc_variant() const { return cfrc_; }
+  int frame_skip() const { return frame_skip_; }
+  /// world-frame position of a body from derived data (gym's get_body_com)
+  const double* body_xpos(int body) const { return data_->xpos + 3 * body; }
+
+ private:
+  std::shared_ptr<const mjModel> model_;
+  mjData* data_ = nullptr;
+  int frame_skip_;
+  CfrcVariant cfrc_;
+};
+
+/// parse the "cfrc" env option: "A", "B" or the given default
+CfrcVariant parse_cfrc_variant(const EnvOptions& opts, CfrcVariant fallback);
+
+}  // namespace vild::envs

@@ -1,0 +1,5 @@
+# vild_nets: torch::nn modules (MLP, policies, value and Q nets, reward, noise model, posterior)
+file(GLOB VILD_NETS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+add_library(vild_nets STATIC ${VILD_NETS_SOURCES})
+target_link_libraries(vild_nets PUBLIC vild_core)
+vild_set_warnings(vild_nets)

@@ -1,0 +1,3 @@
+namespace vild::cli {
+int cli_placeholder() { return 0; }
+}  // namespace vild::cli

@@ -1,0 +1,5 @@
+#include "vild/version.h"
+
+namespace vild {
+std::string version() { return VILD_VERSION; }
+}  // namespace vild
