@@ -33,7 +33,7 @@ set(VILD_SOURCE_ROOT ${CMAKE_CURRENT_SOURCE_DIR})
 set(VILD_VERSION ${PROJECT_VERSION})
 
 add_subdirectory(envs)
-add_subdirectory(vild)
+add_subdirectory(vild vild_core)  # build/vild is the program, not this folder
 add_subdirectory(nets)
 add_subdirectory(algorithms)
 if(VILD_BUILD_TOOLS)

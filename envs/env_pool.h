@@ -43,10 +43,20 @@ class EnvPool {
   int num_envs() const { return static_cast<int>(envs_.size()); }
   int num_threads() const { return pool_.num_threads(); }
 
-  /// seeds env i with seed + i and resets every env
-  const PoolBatch& reset();
-  /// steps every env with actions [num_envs, act_dim]
-  const PoolBatch& step(const float* actions);
+  /// resets every env; with reseed (the default), env i is first seeded with seed + i, without
+  /// it each env continues its own random stream (gym's reset() without seed())
+  const PoolBatch& reset(bool reseed = true);
+  /// steps every env with actions [num_envs, act_dim]; with `active` (num_envs flags), envs
+  /// whose flag is 0 are not stepped and their rows are left as they were
+  const PoolBatch& step(const float* actions, const uint8_t* active = nullptr);
+
+  /// Everything needed to put the pool back exactly where it is: per env, the random stream as it
+  /// was before the current episode's reset and the actions taken since. Restoring replays those
+  /// actions, so it is exact for every env without serialising physics engines.
+  std::string save_state() const;
+  /// restores a state from save_state() of a pool with the same env id and size (replays the
+  /// current episodes); the batch then holds each env's current observation
+  void load_state(const std::string& state);
   const PoolBatch& batch() const { return batch_; }
 
   Env& env(int i) { return *envs_[static_cast<size_t>(i)]; }
@@ -58,6 +68,9 @@ class EnvPool {
   uint64_t seed_;
   std::vector<std::unique_ptr<Env>> envs_;
   std::vector<double> running_return_;
+  // for save_state: per env, the rng before the current episode's reset and the episode's actions
+  std::vector<std::string> episode_rng_;
+  std::vector<std::vector<float>> episode_actions_;
   PoolBatch batch_;
   ThreadPool pool_;
   int chunk_ = 1;

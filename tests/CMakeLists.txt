@@ -1,6 +1,9 @@
 # one gtest binary per area (linking libtorch is slow); envs_tests never links torch
 file(GLOB ENV_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/envs/*_test.cc)
 vild_add_test(envs_tests SOURCES ${ENV_TESTS} LIBS vild_envs)
+# tests/envs/h5_test_util.h reads the shared VILD datasets (the envs library itself has no HDF5)
+target_include_directories(envs_tests SYSTEM PRIVATE ${HDF5_C_INCLUDE_DIRS})
+target_link_libraries(envs_tests PRIVATE ${HDF5_C_LIBRARIES})
 
 foreach(area vild nets algorithms tools)
   file(GLOB AREA_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cc)

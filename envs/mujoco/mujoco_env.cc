@@ -1,10 +1,15 @@
 #include "envs/mujoco/mujoco_env.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <mutex>
+#include <regex>
+#include <sstream>
 #include <stdexcept>
+#include <utility>
+#include <vector>
 
 #include "envs/mujoco/assets.h"
 
@@ -30,24 +35,12 @@ void init_mujoco() {
   });
 }
 
-std::shared_ptr<const mjModel> load_model(const std::string& name) {
-  init_mujoco();
-  static std::mutex mutex;
-  static std::map<std::string, std::shared_ptr<const mjModel>> cache;
-  std::lock_guard<std::mutex> lock(mutex);
-  auto it = cache.find(name);
-  if (it != cache.end()) return it->second;
+namespace {
 
-  const auto& files = embedded_mjcf();
-  auto file = files.find(name);
-  if (file == files.end())
-    throw std::invalid_argument("load_model: no embedded model '" + name +
-                                "' (add envs/assets/" + name + ".xml to VILD_ASSET_FILES)");
-  // load from a virtual file system holding the embedded text
+/// compiles MJCF text through a virtual file system; throws naming the file on failure
+std::unique_ptr<mjModel, ModelDeleter> compile_mjcf(const std::string& fname, const std::string& xml) {
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());
-  const std::string fname = name + ".xml";
-  const std::string& xml = file->second;
   if (mj_makeEmptyFileVFS(vfs.get(), fname.c_str(), static_cast<int>(xml.size())) != 0)
     throw std::runtime_error("load_model: cannot create VFS file for " + fname);
   const int idx = mj_findFileVFS(vfs.get(), fname.c_str());
@@ -56,8 +49,147 @@ std::shared_ptr<const mjModel> load_model(const std::string& name) {
   mjModel* m = mj_loadXML(fname.c_str(), vfs.get(), error, sizeof(error));
   mj_deleteVFS(vfs.get());
   if (!m) throw std::runtime_error("load_model: MuJoCo could not load " + fname + ": " + error);
-  std::shared_ptr<const mjModel> model(m, ModelDeleter{});
-  cache.emplace(name, model);
+  return std::unique_ptr<mjModel, ModelDeleter>(m);
+}
+
+std::regex attr_regex(const std::string& name) {
+  return std::regex("\\s" + name + "=\"([^\"]*)\"");
+}
+
+std::string get_attr(const std::string& tag, const std::string& name) {
+  std::smatch m;
+  return std::regex_search(tag, m, attr_regex(name)) ? m[1].str() : std::string();
+}
+
+std::string remove_attr(const std::string& tag, const std::string& name) {
+  return std::regex_replace(tag, attr_regex(name), "");
+}
+
+/// tag with attribute `name` set to `value` (replaced if present, else added after "<geom")
+std::string set_attr(const std::string& tag, const std::string& name, const std::string& value) {
+  const std::string stripped = remove_attr(tag, name);
+  return stripped.substr(0, 5) + " " + name + "=\"" + value + "\"" + stripped.substr(5);
+}
+
+std::vector<double> parse_numbers(const std::string& text, const std::string& what) {
+  std::istringstream in(text);
+  std::vector<double> v;
+  double x = 0.0;
+  while (in >> x) v.push_back(x);
+  if (!in.eof())
+    throw std::invalid_argument("legacy_capsule_inertia_xml: cannot parse " + what + "=\"" + text +
+                                "\" (expected numbers)");
+  return v;
+}
+
+std::string format_numbers(const std::vector<double>& v) {
+  std::string out;
+  char buf[32];
+  for (double x : v) {
+    std::snprintf(buf, sizeof(buf), "%.17g", x);
+    out += (out.empty() ? "" : " ") + std::string(buf);
+  }
+  return out;
+}
+
+/// the 1.50 stand-in of one capsule geom tag: a self-closing, non-colliding cylinder
+std::string legacy_cylinder(const std::string& tag) {
+  const std::vector<double> size = parse_numbers(get_attr(tag, "size"), "size");
+  if (size.empty())
+    throw std::invalid_argument("legacy_capsule_inertia_xml: capsule geom without size: " + tag);
+  const double r = size[0];
+  std::string cyl = tag;
+  for (const char* a : {"name", "contype", "conaffinity", "mass"}) cyl = remove_attr(cyl, a);
+  cyl = std::regex_replace(cyl, std::regex("\\s*/?>$"), "/>");
+  cyl = set_attr(cyl, "type", "cylinder");
+  cyl = set_attr(cyl, "contype", "0");
+  cyl = set_attr(cyl, "conaffinity", "0");
+  const std::string fromto = get_attr(tag, "fromto");
+  if (!fromto.empty()) {
+    std::vector<double> p = parse_numbers(fromto, "fromto");
+    if (p.size() != 6)
+      throw std::invalid_argument("legacy_capsule_inertia_xml: fromto needs 6 numbers: " + tag);
+    const double d[3] = {p[3] - p[0], p[4] - p[1], p[5] - p[2]};
+    const double len = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    for (int k = 0; k < 3 && len > 0; ++k) {
+      p[k] -= 0.5 * r * d[k] / len;
+      p[3 + k] += 0.5 * r * d[k] / len;
+    }
+    cyl = set_attr(cyl, "fromto", format_numbers(p));
+    cyl = set_attr(cyl, "size", format_numbers({r}));
+  } else {
+    if (size.size() < 2)
+      throw std::invalid_argument("legacy_capsule_inertia_xml: capsule needs fromto or a half-length: " +
+                                  tag);
+    cyl = set_attr(cyl, "size", format_numbers({r, size[1] + 0.5 * r}));
+  }
+  return cyl;
+}
+
+/// copies the mass properties of `from` (same body tree) into `to` and refreshes its constants
+void copy_mass_properties(const mjModel& from, mjModel* to, const std::string& name) {
+  if (from.nbody != to->nbody || from.nv != to->nv || from.njnt != to->njnt)
+    throw std::logic_error("load_model: the legacy-inertia variant of " + name +
+                           " has a different body/joint tree");
+  const auto nb = static_cast<size_t>(to->nbody);
+  std::memcpy(to->body_mass, from.body_mass, sizeof(mjtNum) * nb);
+  std::memcpy(to->body_inertia, from.body_inertia, sizeof(mjtNum) * 3 * nb);
+  std::memcpy(to->body_ipos, from.body_ipos, sizeof(mjtNum) * 3 * nb);
+  std::memcpy(to->body_iquat, from.body_iquat, sizeof(mjtNum) * 4 * nb);
+  // subtree masses, invweight0, actuator acc0, ... at qpos0
+  mjData* d = mj_makeData(to);
+  if (!d) throw std::runtime_error("load_model: mj_makeData failed for " + name);
+  mj_setConst(to, d);
+  mj_deleteData(d);
+  // the solver scales its tolerance by meaninertia
+  to->stat.meaninertia = from.stat.meaninertia;
+  to->stat.meanmass = from.stat.meanmass;
+}
+
+}  // namespace
+
+std::string legacy_capsule_inertia_xml(const std::string& xml) {
+  static const std::regex geom_tag("<geom\\b[^>]*>");
+  std::string out;
+  out.reserve(xml.size() * 5 / 4);
+  auto last = xml.cbegin();
+  for (std::sregex_iterator it(xml.begin(), xml.end(), geom_tag), end; it != end; ++it) {
+    const std::string tag = it->str();
+    out.append(last, xml.cbegin() + it->position());
+    last = xml.cbegin() + it->position() + it->length();
+    if (get_attr(tag, "type") != "capsule") {
+      out += tag;
+      continue;
+    }
+    out += legacy_cylinder(tag);
+    out += set_attr(tag, "mass", "0");
+  }
+  out.append(last, xml.cend());
+  return out;
+}
+
+std::shared_ptr<const mjModel> load_model(const std::string& name, CapsuleInertia capsules) {
+  init_mujoco();
+  static std::mutex mutex;
+  static std::map<std::pair<std::string, CapsuleInertia>, std::shared_ptr<const mjModel>> cache;
+  std::lock_guard<std::mutex> lock(mutex);
+  const auto key = std::make_pair(name, capsules);
+  auto it = cache.find(key);
+  if (it != cache.end()) return it->second;
+
+  const auto& files = embedded_mjcf();
+  auto file = files.find(name);
+  if (file == files.end())
+    throw std::invalid_argument("load_model: no embedded model '" + name +
+                                "' (add envs/assets/" + name + ".xml to VILD_ASSET_FILES)");
+  const std::string& xml = file->second;
+  auto m = compile_mjcf(name + ".xml", xml);
+  if (capsules == CapsuleInertia::kLegacy) {
+    auto legacy = compile_mjcf(name + ".legacy.xml", legacy_capsule_inertia_xml(xml));
+    copy_mass_properties(*legacy, m.get(), name);
+  }
+  std::shared_ptr<const mjModel> model(m.release(), ModelDeleter{});
+  cache.emplace(key, model);
   return model;
 }
 

@@ -18,8 +18,26 @@ namespace vild::envs {
 /// installs MuJoCo error/warning handlers that throw std::runtime_error instead of exit()ing
 void init_mujoco();
 
-/// a compiled model, shared read-only by every env of the same kind
-std::shared_ptr<const mjModel> load_model(const std::string& name);
+/// how capsule geoms contribute mass and inertia (inertiafromgeom)
+enum class CapsuleInertia {
+  /// MuJoCo < 2.2 (so 1.50, which recorded gym's v2 datasets): a solid cylinder of the capsule's
+  /// radius and its cylinder length + radius (half a radius added at each end); see
+  /// legacy_capsule_inertia_xml. One-step replays of the 1.50 datasets are exact only with this.
+  kLegacy,
+  /// MuJoCo >= 2.2: exact capsules (cylinder plus two hemispheres)
+  kExact,
+};
+
+/// a compiled model, shared read-only by every env of the same kind (cached per name and mode).
+/// The default reproduces MuJoCo 1.50's mass properties (docs/envs.md, "Mass properties").
+std::shared_ptr<const mjModel> load_model(const std::string& name,
+                                          CapsuleInertia capsules = CapsuleInertia::kLegacy);
+
+/// the MJCF text with every capsule geom made massless and, next to it, a non-colliding cylinder
+/// geom of MuJoCo 1.50's capsule approximation (same radius, length + radius, same density/class).
+/// Compiling it gives the 1.50 body masses and inertias; load_model copies them into the model
+/// compiled from the unmodified text, so geoms and contacts stay exactly those of the file.
+std::string legacy_capsule_inertia_xml(const std::string& xml);
 
 /// how cfrc_ext is refreshed after a step (env_spec.md 0.6.2)
 enum class CfrcVariant {
@@ -27,6 +45,10 @@ enum class CfrcVariant {
   kA,     // frame_skip x mj_step, then mj_rnePostConstraint (gym v4)
   kB,     // last substep split: forward + rnePostConstraint before the RK4 update (1.50-like)
 };
+
+/// the variant Ant-v2 and Humanoid-v2 use unless the "cfrc" option says otherwise; chosen by
+/// one-step replay against the MuJoCo 1.50 datasets (docs/envs.md, "Contact forces")
+inline constexpr CfrcVariant kDefaultCfrcVariant = CfrcVariant::kB;
 
 class MujocoEnv : public Env {
  public:

@@ -1,0 +1,62 @@
+// Hopper-v2 (env_spec.md section 2)
+#include <algorithm>
+#include <cmath>
+
+#include "envs/mujoco/mujoco_envs.h"
+
+namespace vild::envs {
+
+namespace {
+
+class Hopper final : public MujocoEnv {
+ public:
+  static constexpr int kNq = 6, kNv = 6, kNu = 3;
+
+  Hopper()
+      : MujocoEnv(make_mujoco_spec("Hopper-v2", 11, kNu, 1.f, 1000, 0.008, 4, 3800), "hopper", 4) {}
+
+ protected:
+  void reset_impl(NumpyRandom& rng, double* obs) override {
+    reset_data();
+    const mjModel* m = model();
+    double qpos[kNq], qvel[kNv];
+    // qpos0 + U(-0.005, 0.005)^6, then qvel U(-0.005, 0.005)^6
+    for (int i = 0; i < kNq; ++i) qpos[i] = m->qpos0[i] + rng.uniform(-0.005, 0.005);
+    for (int i = 0; i < kNv; ++i) qvel[i] = rng.uniform(-0.005, 0.005);
+    set_state(qpos, qvel);
+    observe(obs);
+  }
+
+  StepResult step_impl(const float* action, double* obs) override {
+    const mjData* d = data();
+    const double x_before = d->qpos[0];
+    StepResult r;
+    r.unstable = !do_simulation(action);
+    double ctrl_cost = 0.0;
+    for (int i = 0; i < kNu; ++i) ctrl_cost += static_cast<double>(action[i]) * action[i];
+    const double dt = model()->opt.timestep * frame_skip();
+    r.reward = (d->qpos[0] - x_before) / dt + 1.0 - 1e-3 * ctrl_cost;
+    // alive unless the state is finite, |qpos[2:], qvel| < 100, height > 0.7 and |pitch| < 0.2
+    bool alive = d->qpos[1] > 0.7 && std::fabs(d->qpos[2]) < 0.2;
+    for (int i = 0; i < kNq; ++i) alive = alive && std::isfinite(d->qpos[i]);
+    for (int i = 0; i < kNv; ++i) alive = alive && std::isfinite(d->qvel[i]);
+    for (int i = 2; i < kNq; ++i) alive = alive && std::fabs(d->qpos[i]) < 100;
+    for (int i = 0; i < kNv; ++i) alive = alive && std::fabs(d->qvel[i]) < 100;
+    r.terminated = !alive;
+    observe(obs);
+    return r;
+  }
+
+ private:
+  void observe(double* obs) const {
+    const mjData* d = data();
+    for (int i = 0; i < kNq - 1; ++i) obs[i] = d->qpos[i + 1];
+    for (int i = 0; i < kNv; ++i) obs[kNq - 1 + i] = std::clamp(d->qvel[i], -10.0, 10.0);
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Env> make_hopper(const EnvOptions&) { return std::make_unique<Hopper>(); }
+
+}  // namespace vild::envs

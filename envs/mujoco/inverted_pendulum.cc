@@ -1,0 +1,58 @@
+// InvertedPendulum-v2 (env_spec.md section 8)
+#include <cmath>
+
+#include "envs/mujoco/mujoco_envs.h"
+
+namespace vild::envs {
+
+namespace {
+
+class InvertedPendulum final : public MujocoEnv {
+ public:
+  static constexpr int kNq = 2, kNv = 2;
+
+  // action space -3..3, but the XML has ctrllimited="false": any value is applied (force 100 a)
+  InvertedPendulum()
+      : MujocoEnv(make_mujoco_spec("InvertedPendulum-v2", 4, 1, 3.f, 1000, 0.04, 2, 950),
+                  "inverted_pendulum", 2) {}
+
+ protected:
+  void reset_impl(NumpyRandom& rng, double* obs) override {
+    reset_data();
+    const mjModel* m = model();
+    double qpos[kNq], qvel[kNv];
+    for (int i = 0; i < kNq; ++i) qpos[i] = m->qpos0[i] + rng.uniform(-0.01, 0.01);
+    for (int i = 0; i < kNv; ++i) qvel[i] = rng.uniform(-0.01, 0.01);
+    set_state(qpos, qvel);
+    observe(obs);
+  }
+
+  StepResult step_impl(const float* action, double* obs) override {
+    StepResult r;
+    r.unstable = !do_simulation(action);
+    r.reward = 1.0;
+    observe(obs);
+    // alive while the observation is finite and |pole angle| <= 0.2
+    bool alive = std::fabs(obs[1]) <= 0.2;
+    for (int i = 0; i < 4; ++i) alive = alive && std::isfinite(obs[i]);
+    r.terminated = !alive;
+    return r;
+  }
+
+ private:
+  void observe(double* obs) const {
+    const mjData* d = data();
+    obs[0] = d->qpos[0];
+    obs[1] = d->qpos[1];
+    obs[2] = d->qvel[0];
+    obs[3] = d->qvel[1];
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<Env> make_inverted_pendulum(const EnvOptions&) {
+  return std::make_unique<InvertedPendulum>();
+}
+
+}  // namespace vild::envs

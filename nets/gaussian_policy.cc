@@ -1,0 +1,89 @@
+#include "nets/gaussian_policy.h"
+
+#include <cmath>
+
+#include <ATen/Functions.h>
+
+#include "nets/gaussian.h"
+#include "vild/error.h"
+
+namespace vild::nets {
+
+GaussianPolicyImpl::GaussianPolicyImpl(const GaussianPolicyOptions& options) : options_(options) {
+  VILD_CHECK(options.obs_dim() >= 1 && options.act_dim() >= 1,
+             "GaussianPolicy: obs_dim and act_dim must be >= 1, got ", options.obs_dim(), " and ",
+             options.act_dim(), " (pass the env spec's dimensions)");
+  VILD_CHECK(std::isfinite(options.log_std_init()), "GaussianPolicy: log_std_init must be finite");
+  // spec §1.1: the free log-std is registered first, so it leads the flat parameter vector
+  if (options.std_mode() == StdMode::kFree) {
+    log_std_ = register_parameter(
+        "log_std", at::full({1, options.act_dim()}, options.log_std_init(), at::kFloat));
+  }
+  trunk_ = register_module("trunk", Mlp(options.obs_dim(), options.hidden(), options.activation()));
+  const int64_t h = trunk_->out_features();
+  mean_head_ = register_module("mean_head", torch::nn::Linear(h, options.act_dim()));
+  init_output_head(mean_head_);
+  if (options.std_mode() == StdMode::kStateDependent) {
+    log_std_head_ = register_module("log_std_head", torch::nn::Linear(h, options.act_dim()));
+    init_output_head(log_std_head_);
+  }
+}
+
+GaussianParams GaussianPolicyImpl::forward(const at::Tensor& obs) {
+  at::Tensor h = trunk_->forward(obs);
+  GaussianParams p;
+  p.mean = at::tanh(mean_head_->forward(h));
+  if (log_std_head_) {
+    p.log_std = at::clamp(log_std_head_->forward(h), kLogStdMin, kLogStdMax);
+  } else {
+    p.log_std = at::clamp(log_std_, kLogStdMin, kLogStdMax).expand_as(p.mean);
+  }
+  return p;
+}
+
+PolicySample GaussianPolicyImpl::sample(const at::Tensor& obs, c10::optional<at::Generator> gen) {
+  return sample_full(obs, false, std::move(gen));
+}
+
+PolicySample GaussianPolicyImpl::sample_full(const at::Tensor& obs, bool antithetic,
+                                             c10::optional<at::Generator> gen) {
+  GaussianParams p = forward(obs);
+  at::Tensor eps = at::randn(p.mean.sizes(), std::move(gen), p.mean.options());
+  at::Tensor noise = at::exp(p.log_std) * eps;
+  PolicySample s;
+  // log N(mu +- sigma eps; mu, sigma) depends on eps only through eps^2 (same value and gradient
+  // as evaluating the density at raw)
+  at::Tensor lp = gaussian_log_prob_from_noise(eps, p.log_std);
+  if (antithetic) {
+    s.raw = at::cat({p.mean + noise, p.mean - noise}, 0);
+    s.log_prob = at::cat({lp, lp}, 0);
+  } else {
+    s.raw = p.mean + noise;
+    s.log_prob = lp;
+  }
+  s.action = s.raw;
+  s.mean = p.mean;
+  s.log_std = p.log_std;
+  return s;
+}
+
+at::Tensor GaussianPolicyImpl::log_prob(const at::Tensor& obs, const at::Tensor& act) {
+  GaussianParams p = forward(obs);
+  return gaussian_log_prob(act, p.mean, p.log_std);
+}
+
+at::Tensor GaussianPolicyImpl::greedy_action(const at::Tensor& obs) { return forward(obs).mean; }
+
+at::Tensor GaussianPolicyImpl::entropy(const at::Tensor& obs) {
+  if (std_mode() == StdMode::kFree) return entropy().expand({obs.size(0)});
+  return gaussian_entropy(forward(obs).log_std);
+}
+
+at::Tensor GaussianPolicyImpl::entropy() {
+  VILD_CHECK(std_mode() == StdMode::kFree,
+             "GaussianPolicy::entropy(): the state-dependent policy has no state-independent "
+             "entropy (call entropy(obs))");
+  return gaussian_entropy(at::clamp(log_std_, kLogStdMin, kLogStdMax)).squeeze(0);
+}
+
+}  // namespace vild::nets

@@ -1,0 +1,29 @@
+// nets/module_utils.h: flat parameter vectors and target-network updates.
+#pragma once
+
+#include <cstdint>
+
+#include <ATen/core/Tensor.h>
+#include <torch/nn/module.h>
+
+namespace vild::nets {
+
+/// number of scalar parameters of a module
+int64_t num_parameters(const torch::nn::Module& m);
+
+/// all parameters flattened and concatenated in registration order (detached copy)
+at::Tensor flat_parameters(const torch::nn::Module& m);
+
+/// writes a flat vector (as produced by flat_parameters) back into the parameters
+void set_flat_parameters(torch::nn::Module& m, const at::Tensor& flat);
+
+/// the parameters' .grad flattened in registration order (zeros where a grad is undefined)
+at::Tensor flat_gradients(const torch::nn::Module& m);
+
+/// target <- source, parameters and buffers (the modules must have the same structure)
+void hard_update(torch::nn::Module& target, const torch::nn::Module& source);
+
+/// target <- (1 - tau) target + tau source (polyak averaging, spec §3.4)
+void soft_update(torch::nn::Module& target, const torch::nn::Module& source, double tau);
+
+}  // namespace vild::nets

@@ -1,0 +1,79 @@
+#include "nets/mlp.h"
+
+#include <string>
+#include <vector>
+
+#include <ATen/Context.h>
+#include <ATen/Functions.h>
+#include <ATen/Parallel.h>
+#include <ATen/TensorOperators.h>
+#include <gtest/gtest.h>
+
+#include "vild/error.h"
+
+namespace vild::nets {
+namespace {
+
+class MlpTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    at::manual_seed(0);
+    at::set_num_threads(1);
+  }
+};
+
+// ---- shapes ----
+
+TEST_F(MlpTest, OutputShapesOverAGrid) {
+  for (int64_t in : {1, 3, 17}) {
+    for (auto hidden : {std::vector<int64_t>{}, std::vector<int64_t>{5}, std::vector<int64_t>{4, 6}}) {
+      for (int64_t out : {0, 1, 6}) {
+        Mlp m(in, hidden, Activation::kTanh, out);
+        const int64_t expect = out > 0 ? out : (hidden.empty() ? in : hidden.back());
+        EXPECT_EQ(m->out_features(), expect);
+        EXPECT_EQ(m->forward(at::randn({7, in})).sizes(), (std::vector<int64_t>{7, expect}));
+      }
+    }
+  }
+}
+
+// ---- parameter order and init ----
+
+TEST_F(MlpTest, ParameterOrderIsLayerOrder) {
+  Mlp m(3, std::vector<int64_t>{4, 5}, Activation::kRelu, 2);
+  std::vector<std::string> names;
+  for (const auto& kv : m->named_parameters()) names.push_back(kv.key());
+  EXPECT_EQ(names, (std::vector<std::string>{"l0.weight", "l0.bias", "l1.weight", "l1.bias",
+                                             "head.weight", "head.bias"}));
+}
+
+TEST_F(MlpTest, HiddenLayersDefaultInitAndHeadScaledByTenth) {
+  // same seed, same construction order: the hidden layers equal torch's default Linear init and
+  // the head is default init * 0.1 with zero bias (spec §0.1)
+  at::manual_seed(42);
+  Mlp m(6, std::vector<int64_t>{8, 9}, Activation::kTanh, 3);
+  at::manual_seed(42);
+  torch::nn::Linear l0(6, 8), l1(8, 9), head(9, 3);
+  EXPECT_TRUE(at::equal(m->hidden_layers()[0]->weight, l0->weight));
+  EXPECT_TRUE(at::equal(m->hidden_layers()[1]->bias, l1->bias));
+  EXPECT_TRUE(at::allclose(m->head()->weight, head->weight * 0.1));
+  EXPECT_TRUE(at::equal(m->head()->bias, at::zeros({3})));
+  EXPECT_LE(m->head()->weight.abs().max().item<double>(), 0.1 / 3.0 + 1e-7);  // 1/sqrt(9)
+}
+
+// ---- activations ----
+
+TEST_F(MlpTest, ActivationsAndParsing) {
+  Mlp relu(4, std::vector<int64_t>{16}, Activation::kRelu);
+  EXPECT_GE(relu->forward(at::randn({32, 4})).min().item<float>(), 0.0f);
+  Mlp tanh(4, std::vector<int64_t>{16}, Activation::kTanh);
+  EXPECT_LE(tanh->forward(at::randn({32, 4}) * 100).abs().max().item<float>(), 1.0f);
+  EXPECT_EQ(parse_activation("tanh"), Activation::kTanh);
+  EXPECT_EQ(parse_activation("relu"), Activation::kRelu);
+  EXPECT_EQ(to_string(Activation::kRelu), "relu");
+  EXPECT_THROW(parse_activation("sigmoid"), vild::Error);
+  EXPECT_THROW(Mlp(0, std::vector<int64_t>{4}, Activation::kTanh), vild::Error);
+}
+
+}  // namespace
+}  // namespace vild::nets

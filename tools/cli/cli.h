@@ -1,0 +1,32 @@
+// tools/cli/cli.h: the `vild` command-line program. Each subcommand lives in its own cmd_*.cc.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace CLI {
+class App;
+}
+
+namespace vild::cli {
+
+/// runs the program; returns the exit code (0 ok, 1 runtime error, 2 usage error)
+int run(int argc, char** argv);
+
+// subcommand registration (each defined in its cmd_*.cc)
+void add_envs_command(CLI::App& app);
+void add_rollout_command(CLI::App& app);
+
+/// the known env ids as "A, B, C"
+std::string known_env_ids();
+/// throws a usage error naming the option if the env id is unknown
+void check_env_id(const std::string& option, const std::string& id);
+
+/// a usage error: printed with the program's usage hint, exit code 2
+struct UsageError : std::exception {
+  explicit UsageError(std::string m) : msg(std::move(m)) {}
+  const char* what() const noexcept override { return msg.c_str(); }
+  std::string msg;
+};
+
+}  // namespace vild::cli

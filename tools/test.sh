@@ -1,0 +1,13 @@
+#!/usr/bin/env bash
+# Installs the dependencies (if missing), builds, and runs the whole test suite with CTest.
+# This is the README's test command and what CI runs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+tools/build.sh
+# the env layer must stay torch-free (DEVELOPERS.md layering)
+if grep -rIlE '#include *[<"](torch|ATen|c10)/' envs/; then
+  echo "test: envs/ includes torch headers (envs/ must stay torch-free)" >&2
+  exit 1
+fi
+cd build
+ctest --output-on-failure --parallel "$(nproc)" --timeout 1500

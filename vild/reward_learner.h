@@ -1,0 +1,52 @@
+// vild/reward_learner.h: the interface of the imitation methods that learn a reward (VILD, GAIL,
+// AIRL, VAIL, ME-IRL, InfoGAIL). They plug into the same training loop as plain RL: the loop
+// calls update() with agent data and the RL trainer reads rewards from reward_function().
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <ATen/core/Tensor.h>
+
+#include "vild/metrics.h"
+#include "vild/reward_function.h"
+#include "vild/transition.h"
+
+namespace torch::serialize {
+class OutputArchive;
+class InputArchive;
+}  // namespace torch::serialize
+
+namespace vild {
+
+class RlTrainer;
+
+class RewardLearner {
+ public:
+  virtual ~RewardLearner() = default;
+
+  /// "vild", "gail", ...
+  virtual std::string name() const = 0;
+  /// reward-network updates per RL update: the reference's d_step (5 on-policy, 1 off-policy)
+  virtual int updates_per_rl_update(bool on_policy) const { return on_policy ? 5 : 1; }
+  /// called once before training (e.g. VILD's behaviour-cloning pre-training of q_psi)
+  virtual Metrics pretrain() { return {}; }
+  /// one reward update against agent data (on-policy: the whole batch; off-policy: the SAC
+  /// minibatch); total_step drives schedules such as VILD's q_step
+  virtual Metrics update(const TransitionBatch& agent, RlTrainer& trainer, int64_t total_step) = 0;
+  /// the learned reward the RL trainer is fed
+  virtual RewardFunction& reward_function() = 0;
+  /// optional perturbation of the executed actions [N, act_dim] in place (VILD's Sigma_k)
+  virtual void perturb_executed_actions(at::Tensor& /*actions*/) {}
+
+  /// extra progress.csv columns and their current values (e.g. VILD's cov_k0, cov_k1, ...)
+  virtual std::vector<std::string> progress_columns() const { return {}; }
+  virtual std::vector<double> progress_values() const { return {}; }
+  /// extra summary.json entries (JSON text of an object, merged into the summary)
+  virtual std::string summary_json() const { return "{}"; }
+
+  virtual void save(torch::serialize::OutputArchive& archive) const = 0;
+  virtual void load(torch::serialize::InputArchive& archive) = 0;
+};
+
+}  // namespace vild

@@ -1,0 +1,52 @@
+// vild/rl_trainer.h: the interface of the RL trainers (TRPO, PPO, SAC in algorithms/rl/).
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <ATen/core/Tensor.h>
+
+#include "vild/metrics.h"
+#include "vild/replay_buffer.h"
+#include "vild/reward_function.h"
+
+namespace torch::serialize {
+class OutputArchive;
+class InputArchive;
+}  // namespace torch::serialize
+
+namespace vild {
+
+/// How a trainer wants its data. Actions live in the policy's normalised space: the loop
+/// multiplies them by the env's |act_high| (symmetric bounds) before stepping, as the reference's
+/// NormalizeGymWrapper does.
+class RlTrainer {
+ public:
+  virtual ~RlTrainer() = default;
+
+  /// "trpo", "ppo" or "sac"
+  virtual std::string name() const = 0;
+  /// true: the loop fills the buffer with whole episodes (>= batch_size rows), calls update()
+  /// and clears the buffer; false: the loop calls update() every env step after warm-up
+  virtual bool on_policy() const = 0;
+  /// on-policy: minimum rows per update; off-policy: minibatch size
+  virtual int64_t batch_size() const = 0;
+
+  /// actions [N, act_dim] for observations [N, obs_dim] (no gradient); deterministic = the
+  /// greedy action used for evaluation
+  virtual at::Tensor act(const at::Tensor& obs, bool deterministic) = 0;
+
+  /// one update from the buffer with rewards from `reward`
+  virtual Metrics update(ReplayBuffer& buffer, RewardFunction& reward) = 0;
+
+  /// the entropy coefficient (TRPO/PPO: constant; SAC: the learned temperature)
+  virtual double entropy_coef() const = 0;
+  /// log pi(a|s) [B] under the current policy, no gradient (AIRL's discriminator needs it)
+  virtual at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) = 0;
+
+  /// all nets, targets, optimisers and scalars needed to resume exactly
+  virtual void save(torch::serialize::OutputArchive& archive) const = 0;
+  virtual void load(torch::serialize::InputArchive& archive) = 0;
+};
+
+}  // namespace vild

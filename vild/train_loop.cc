@@ -1,0 +1,555 @@
+#include "vild/train_loop.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <ATen/ATen.h>
+#include <ATen/CPUGeneratorImpl.h>
+#include <fmt/format.h>
+#include <torch/serialize.h>
+
+#include "envs/env_pool.h"
+#include "envs/rng.h"
+#include "vild/error.h"
+#include "vild/logger.h"
+#include "vild/replay_buffer.h"
+#include "vild/reward_learner.h"
+#include "vild/rl_trainer.h"
+#include "vild/seeding.h"
+#include "vild/tensor_bridge.h"
+
+namespace vild {
+
+namespace fs = std::filesystem;
+
+// ---- action scaling ----
+
+ActionScaler::ActionScaler(const envs::EnvSpec& spec) : dim_(spec.act_dim) {
+  for (int j = 0; j < dim_; ++j) {
+    scale_.push_back(0.5f * (spec.act_high[j] - spec.act_low[j]));
+    offset_.push_back(0.5f * (spec.act_high[j] + spec.act_low[j]));
+  }
+}
+
+void ActionScaler::apply(float* a, int64_t n) const {
+  for (int64_t i = 0; i < n; ++i)
+    for (int j = 0; j < dim_; ++j) a[i * dim_ + j] = offset_[j] + scale_[j] * a[i * dim_ + j];
+}
+
+namespace {
+
+EvalResult summarise(int64_t step, std::vector<double> returns) {
+  EvalResult e;
+  e.step = step;
+  const double n = static_cast<double>(returns.size());
+  double sum = 0;
+  for (double r : returns) sum += r;
+  e.mean = sum / n;
+  double sq = 0;
+  for (double r : returns) sq += (r - e.mean) * (r - e.mean);
+  e.se = std::sqrt(sq / n) / std::sqrt(n);  // np.std (population) / sqrt(M), as the reference
+  e.min = *std::min_element(returns.begin(), returns.end());
+  e.max = *std::max_element(returns.begin(), returns.end());
+  e.returns = std::move(returns);
+  return e;
+}
+
+// runs one greedy episode per env of the pool (a batch), returns in env order
+std::vector<double> run_eval_episodes(envs::EnvPool& pool, RlTrainer& trainer,
+                                      const ActionScaler& scaler, bool reseed) {
+  const int n = pool.num_envs(), od = pool.spec().obs_dim, ad = pool.spec().act_dim;
+  std::vector<uint8_t> active(static_cast<size_t>(n), 1);
+  std::vector<double> returns(static_cast<size_t>(n), 0.0);
+  std::vector<float> actions(static_cast<size_t>(n) * ad);
+  const auto* b = &pool.reset(reseed);
+  int remaining = n;
+  while (remaining > 0) {
+    at::Tensor obs = view_rows(b->obs.data(), n, od);
+    at::Tensor act = trainer.act(obs, /*deterministic=*/true).contiguous();
+    std::memcpy(actions.data(), act.data_ptr<float>(), sizeof(float) * actions.size());
+    scaler.apply(actions.data(), n);
+    b = &pool.step(actions.data(), active.data());
+    for (int i = 0; i < n; ++i) {
+      if (active[i] && b->done(i)) {
+        returns[i] = b->episode_return[i];
+        active[i] = 0;
+        --remaining;
+      }
+    }
+  }
+  return returns;
+}
+
+}  // namespace
+
+EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
+                           uint64_t seed, int threads) {
+  envs::EnvPoolOptions po;
+  po.num_envs = episodes;
+  po.num_threads = threads;
+  po.seed = seed;
+  envs::EnvPool pool(env_id, po);
+  ActionScaler scaler(pool.spec());
+  return summarise(0, run_eval_episodes(pool, trainer, scaler, true));
+}
+
+// ---- the loop ----
+
+struct TrainLoop::Impl {
+  // per-env rows of the episode in progress (on-policy: added to the buffer when it ends)
+  struct Stage {
+    std::vector<float> obs, act, reward, next_obs;
+    std::vector<uint8_t> terminated, truncated;
+    void clear() {
+      obs.clear(), act.clear(), reward.clear(), next_obs.clear(), terminated.clear(),
+          truncated.clear();
+    }
+    int64_t rows() const { return static_cast<int64_t>(reward.size()); }
+  };
+
+  TrainConfig cfg;
+  RlTrainer& trainer;
+  RewardLearner* learner;
+  RunDir rd;
+  std::unique_ptr<envs::EnvPool> pool, eval_pool;
+  envs::EnvSpec spec;
+  std::unique_ptr<ActionScaler> scaler;
+  std::unique_ptr<ReplayBuffer> buffer;
+  EnvReward env_reward;
+  envs::NumpyRandom random_actions;
+  std::vector<Stage> stage;
+  std::vector<float> obs_prev, act_stored, act_exec, next_obs_rows;
+  std::vector<uint8_t> term_rows, trunc_rows;
+
+  int64_t total_step = 0, episodes = 0, next_eval = 0, next_ckpt = 0, updates = 0;
+  double wall_offset = 0, t_start = 0;
+  bool evals_done_reseed = false;  // the eval pool is seeded once, then continues its streams
+  std::vector<EvalResult> evals;
+  std::vector<double> recent_returns;  // training episodes since the last log line
+  double last_train_return = std::nan("");
+  double last_logged_step = -1;
+  std::unique_ptr<CsvLogger> csv;
+  std::vector<std::string> learner_columns;
+  std::string buffer_file;  // the buffer file the latest checkpoint refers to
+
+  Impl(TrainConfig c, RlTrainer& t, RewardLearner* l, RunDir r)
+      : cfg(std::move(c)), trainer(t), learner(l), rd(std::move(r)) {
+    VILD_CHECK(cfg.steps >= 0, "--steps must be >= 0, got ", cfg.steps);
+    VILD_CHECK(cfg.num_envs >= 1, "--num-envs must be >= 1, got ", cfg.num_envs);
+    VILD_CHECK(cfg.eval_episodes >= 1, "--eval-episodes must be >= 1, got ", cfg.eval_episodes);
+    if (cfg.eval_every <= 0) cfg.eval_every = std::max<int64_t>(1, cfg.steps / 1000);
+    if (cfg.checkpoint_every <= 0) cfg.checkpoint_every = 10 * cfg.eval_every;
+    envs::EnvPoolOptions po;
+    po.num_envs = cfg.num_envs;
+    po.num_threads = cfg.threads;
+    po.seed = cfg.seed;
+    pool = std::make_unique<envs::EnvPool>(cfg.env_id, po);
+    envs::EnvPoolOptions eo = po;
+    eo.num_envs = cfg.eval_episodes;
+    eo.seed = derive_seed(cfg.seed, "eval-envs");
+    eval_pool = std::make_unique<envs::EnvPool>(cfg.env_id, eo);
+    spec = pool->spec();
+    scaler = std::make_unique<ActionScaler>(spec);
+    const int64_t capacity =
+        trainer.on_policy() ? std::max<int64_t>(4 * trainer.batch_size(),
+                                                trainer.batch_size() + 2 * cfg.num_envs *
+                                                                           spec.max_episode_steps)
+                            : cfg.replay_capacity;
+    buffer = std::make_unique<ReplayBuffer>(capacity, spec.obs_dim, spec.act_dim, false);
+    buffer->seed(derive_seed(cfg.seed, "replay-sampler"));
+    random_actions.seed_gym(derive_seed(cfg.seed, "random-actions"));
+    stage.resize(static_cast<size_t>(cfg.num_envs));
+    const size_t n = static_cast<size_t>(cfg.num_envs);
+    obs_prev.resize(n * spec.obs_dim);
+    act_stored.resize(n * spec.act_dim);
+    act_exec.resize(n * spec.act_dim);
+    next_obs_rows.resize(n * spec.obs_dim);
+    term_rows.resize(n);
+    trunc_rows.resize(n);
+    if (learner) learner_columns = learner->progress_columns();
+  }
+
+  double wall() const { return wall_offset + (now_seconds() - t_start); }
+
+  RewardFunction& reward_fn() { return learner ? learner->reward_function() : env_reward; }
+
+  std::vector<std::string> columns() const {
+    std::vector<std::string> c = {"step",           "wall_s",          "eval_return_mean",
+                                  "eval_return_se", "eval_return_min", "eval_return_max",
+                                  "train_return_mean", "episodes",     "updates",
+                                  "steps_per_s",    "entropy_coef"};
+    c.insert(c.end(), learner_columns.begin(), learner_columns.end());
+    return c;
+  }
+
+  void evaluate_and_log() {
+    const auto returns = run_eval_episodes(*eval_pool, trainer, *scaler, !evals_done_reseed);
+    evals_done_reseed = true;
+    evals.push_back(summarise(total_step, returns));
+    const auto& e = evals.back();
+    double train_mean = std::nan("");
+    if (!recent_returns.empty()) {
+      train_mean = 0;
+      for (double r : recent_returns) train_mean += r;
+      train_mean /= static_cast<double>(recent_returns.size());
+      recent_returns.clear();
+    }
+    if (static_cast<double>(total_step) > last_logged_step) {
+      const double w = wall();
+      std::vector<double> row = {static_cast<double>(total_step), w, e.mean, e.se, e.min, e.max,
+                                 train_mean, static_cast<double>(episodes),
+                                 static_cast<double>(updates),
+                                 w > 0 ? static_cast<double>(total_step) / w : 0.0,
+                                 trainer.entropy_coef()};
+      if (learner) {
+        const auto v = learner->progress_values();
+        VILD_CHECK(v.size() == learner_columns.size(), "reward learner gave ", v.size(),
+                   " progress values for ", learner_columns.size(), " columns");
+        row.insert(row.end(), v.begin(), v.end());
+      }
+      csv->write(row);
+      last_logged_step = static_cast<double>(total_step);
+    }
+  }
+
+  void progress_line(ProgressLine& line) {
+    const double w = wall();
+    const double rate = total_step > 0 ? static_cast<double>(total_step) / std::max(w, 1e-9) : 0;
+    const double eta = rate > 0 ? static_cast<double>(cfg.steps - total_step) / rate : NAN;
+    line.update(fmt::format("{} {} {} | step {}/{} ({:.0f}%) | {:.0f} steps/s | ETA {} | eval {:.1f}",
+                            cfg.method, trainer.name(), cfg.env_id, total_step, cfg.steps,
+                            100.0 * static_cast<double>(total_step) /
+                                static_cast<double>(std::max<int64_t>(1, cfg.steps)),
+                            rate, format_duration(eta),
+                            evals.empty() ? NAN : evals.back().mean));
+  }
+
+  // one pool step: act, execute, store
+  void collect_step() {
+    const int n = pool->num_envs(), od = spec.obs_dim, ad = spec.act_dim;
+    std::memcpy(obs_prev.data(), pool->batch().obs.data(), sizeof(float) * obs_prev.size());
+    const bool random = !trainer.on_policy() && total_step < cfg.random_steps;
+    if (random) {
+      for (auto& a : act_stored) a = static_cast<float>(random_actions.uniform(-1.0, 1.0));
+    } else {
+      at::Tensor obs = view_rows(obs_prev.data(), n, od);
+      at::Tensor act = trainer.act(obs, /*deterministic=*/false).contiguous();
+      std::memcpy(act_stored.data(), act.data_ptr<float>(), sizeof(float) * act_stored.size());
+    }
+    std::memcpy(act_exec.data(), act_stored.data(), sizeof(float) * act_exec.size());
+    if (learner) {
+      at::Tensor exec = view_rows(act_exec.data(), n, ad);
+      learner->perturb_executed_actions(exec);
+    }
+    scaler->apply(act_exec.data(), n);
+    const auto& b = pool->step(act_exec.data());
+    for (int i = 0; i < n; ++i) {
+      const bool done = b.done(i);
+      const float* next = done ? &b.final_obs[static_cast<size_t>(i) * od] : &b.obs[static_cast<size_t>(i) * od];
+      std::memcpy(&next_obs_rows[static_cast<size_t>(i) * od], next, sizeof(float) * od);
+      term_rows[i] = b.terminated[i] || (b.truncated[i] && !cfg.bootstrap_truncation);
+      trunc_rows[i] = b.truncated[i] && cfg.bootstrap_truncation;
+      if (done) {
+        ++episodes;
+        recent_returns.push_back(b.episode_return[i]);
+        last_train_return = b.episode_return[i];
+      }
+    }
+    if (trainer.on_policy()) {
+      for (int i = 0; i < n; ++i) {
+        Stage& s = stage[i];
+        const size_t oo = static_cast<size_t>(i) * od, ao = static_cast<size_t>(i) * ad;
+        s.obs.insert(s.obs.end(), &obs_prev[oo], &obs_prev[oo] + od);
+        s.act.insert(s.act.end(), &act_stored[ao], &act_stored[ao] + ad);
+        s.reward.push_back(b.reward[i]);
+        s.next_obs.insert(s.next_obs.end(), &next_obs_rows[oo], &next_obs_rows[oo] + od);
+        s.terminated.push_back(term_rows[i]);
+        s.truncated.push_back(trunc_rows[i]);
+        if (b.done(i)) {
+          buffer->add(s.obs.data(), s.act.data(), s.reward.data(), s.next_obs.data(),
+                      s.terminated.data(), s.truncated.data(), nullptr, s.rows());
+          s.clear();
+        }
+      }
+    } else {
+      buffer->add(obs_prev.data(), act_stored.data(), b.reward.data(), next_obs_rows.data(),
+                  term_rows.data(), trunc_rows.data(), nullptr, n);
+    }
+    total_step += n;
+  }
+
+  void maybe_update() {
+    if (trainer.on_policy()) {
+      if (buffer->size() < trainer.batch_size()) return;
+      if (learner) {
+        const TransitionBatch all = buffer->all();
+        for (int k = 0; k < learner->updates_per_rl_update(true); ++k)
+          learner->update(all, trainer, total_step);
+      }
+      trainer.update(*buffer, reward_fn());
+      ++updates;
+      buffer->clear();
+    } else {
+      if (total_step < cfg.update_after) return;
+      for (int k = 0; k < pool->num_envs(); ++k) {
+        if (learner) {
+          const TransitionBatch b = buffer->sample(trainer.batch_size());
+          for (int j = 0; j < learner->updates_per_rl_update(false); ++j)
+            learner->update(b, trainer, total_step);
+        }
+        trainer.update(*buffer, reward_fn());
+        ++updates;
+      }
+    }
+  }
+
+  // ---- checkpoints ----
+
+  Json state_json() const {
+    Json s = Json::object();
+    s.set("format", "vild-checkpoint-1").set("env_id", cfg.env_id).set("algo", trainer.name());
+    s.set("method", cfg.method).set("num_envs", cfg.num_envs);
+    s.set("total_step", total_step).set("episodes", episodes).set("updates", updates);
+    s.set("next_eval", next_eval).set("next_ckpt", next_ckpt).set("wall_s", wall());
+    s.set("evals_done_reseed", evals_done_reseed).set("buffer_file", buffer_file);
+    s.set("pool_state", pool->save_state());
+    Json eval_rngs = Json::array();
+    for (int i = 0; i < eval_pool->num_envs(); ++i) eval_rngs.push(eval_pool->env(i).rng().to_string());
+    s.set("eval_rngs", eval_rngs);
+    s.set("random_actions", random_actions.to_string());
+    s.set("buffer_rng", buffer->rng_state());
+    Json ev = Json::array();
+    for (const auto& e : evals) {
+      Json j = Json::object();
+      j.set("step", e.step).set("mean", e.mean).set("se", e.se).set("min", e.min).set("max", e.max);
+      ev.push(j);
+    }
+    s.set("evals", ev);
+    s.set("recent_returns", Json::array_of(recent_returns));
+    return s;
+  }
+
+  void save_checkpoint() {
+    const bool keep_buffer = trainer.on_policy() || cfg.save_buffer;
+    const std::string old_buffer = buffer_file;
+    if (keep_buffer) {
+      buffer_file = fmt::format("buffer_{}.pt", total_step);
+      const std::string path = rd.checkpoints() + "/" + buffer_file;
+      buffer->save(path + ".tmp");
+      atomic_replace(path + ".tmp", path);
+    }
+    torch::serialize::OutputArchive ar;
+    torch::serialize::OutputArchive tr;
+    trainer.save(tr);
+    ar.write("trainer", tr);
+    if (learner) {
+      torch::serialize::OutputArchive lr;
+      learner->save(lr);
+      ar.write("learner", lr);
+    }
+    ar.write("loop_state", c10::IValue(state_json().dump()));
+    {
+      auto gen = at::detail::getDefaultCPUGenerator();
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      ar.write("torch_rng", gen.get_state());
+    }
+    // staged partial episodes (on-policy)
+    for (size_t i = 0; i < stage.size(); ++i) {
+      const Stage& s = stage[i];
+      const int64_t rows = s.rows();
+      auto f = [&](const std::vector<float>& v, int64_t cols) {
+        if (rows == 0) return at::empty({0, cols}, at::kFloat);
+        return at::from_blob(const_cast<float*>(v.data()), {rows, cols}, at::kFloat).clone();
+      };
+      auto u = [&](const std::vector<uint8_t>& v) {
+        if (rows == 0) return at::empty({0}, at::kByte);
+        return at::from_blob(const_cast<uint8_t*>(v.data()), {rows}, at::kByte).clone();
+      };
+      const std::string p = "stage" + std::to_string(i) + "_";
+      ar.write(p + "obs", f(s.obs, spec.obs_dim));
+      ar.write(p + "act", f(s.act, spec.act_dim));
+      ar.write(p + "reward", f(s.reward, 1));
+      ar.write(p + "next_obs", f(s.next_obs, spec.obs_dim));
+      ar.write(p + "terminated", u(s.terminated));
+      ar.write(p + "truncated", u(s.truncated));
+    }
+    const std::string tmp = rd.latest_checkpoint() + ".tmp";
+    ar.save_to(tmp);
+    atomic_replace(tmp, rd.latest_checkpoint());
+    if (!old_buffer.empty() && old_buffer != buffer_file) {
+      std::error_code ec;
+      fs::remove(rd.checkpoints() + "/" + old_buffer, ec);
+    }
+  }
+
+  void load_checkpoint() {
+    const std::string path = rd.latest_checkpoint();
+    VILD_CHECK(file_exists(path), "--resume: no checkpoint at '", path,
+               "' (the run has not saved one yet; start it again without --resume)");
+    torch::serialize::InputArchive ar;
+    try {
+      ar.load_from(path);
+    } catch (const std::exception& e) {
+      throw Error("--resume: cannot read checkpoint '" + path + "' (corrupt or truncated?): " +
+                  std::string(e.what()).substr(0, 200));
+    }
+    c10::IValue state_iv;
+    ar.read("loop_state", state_iv);
+    const Json s = Json::parse(state_iv.toStringRef());
+    VILD_CHECK(s.at("format").as_string() == "vild-checkpoint-1", "checkpoint '", path,
+               "' has an unknown format");
+    VILD_CHECK(s.at("env_id").as_string() == cfg.env_id && s.at("algo").as_string() == trainer.name(),
+               "checkpoint '", path, "' is for ", s.at("env_id").as_string(), "/",
+               s.at("algo").as_string(), ", not ", cfg.env_id, "/", trainer.name());
+    torch::serialize::InputArchive tr;
+    ar.read("trainer", tr);
+    trainer.load(tr);
+    if (learner) {
+      torch::serialize::InputArchive lr;
+      ar.read("learner", lr);
+      learner->load(lr);
+    }
+    {
+      at::Tensor rng;
+      ar.read("torch_rng", rng);
+      auto gen = at::detail::getDefaultCPUGenerator();
+      std::lock_guard<std::mutex> lock(gen.mutex());
+      gen.set_state(rng);
+    }
+    total_step = s.at("total_step").as_int();
+    episodes = s.at("episodes").as_int();
+    updates = s.at("updates").as_int();
+    next_eval = s.at("next_eval").as_int();
+    next_ckpt = s.at("next_ckpt").as_int();
+    wall_offset = s.at("wall_s").as_number();
+    evals_done_reseed = s.at("evals_done_reseed").as_bool();
+    buffer_file = s.at("buffer_file").as_string();
+    pool->load_state(s.at("pool_state").as_string());
+    const auto& er = s.at("eval_rngs").as_array();
+    for (int i = 0; i < eval_pool->num_envs() && i < static_cast<int>(er.size()); ++i)
+      eval_pool->env(i).rng().from_string(er[i].as_string());
+    random_actions.from_string(s.at("random_actions").as_string());
+    if (!buffer_file.empty()) buffer->load(rd.checkpoints() + "/" + buffer_file);
+    buffer->set_rng_state(s.at("buffer_rng").as_string());
+    evals.clear();
+    for (const auto& j : s.at("evals").as_array()) {
+      EvalResult e;
+      e.step = j.at("step").as_int();
+      e.mean = j.at("mean").as_number();
+      e.se = j.at("se").as_number();
+      e.min = j.at("min").as_number();
+      e.max = j.at("max").as_number();
+      evals.push_back(e);
+    }
+    recent_returns.clear();
+    for (const auto& r : s.at("recent_returns").as_array()) recent_returns.push_back(r.as_number());
+    for (size_t i = 0; i < stage.size(); ++i) {
+      Stage& st = stage[i];
+      st.clear();
+      const std::string p = "stage" + std::to_string(i) + "_";
+      at::Tensor t;
+      auto fl = [&](const char* name, std::vector<float>& v) {
+        ar.read(p + name, t);
+        v.assign(t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
+      };
+      auto by = [&](const char* name, std::vector<uint8_t>& v) {
+        ar.read(p + name, t);
+        v.assign(t.data_ptr<uint8_t>(), t.data_ptr<uint8_t>() + t.numel());
+      };
+      fl("obs", st.obs);
+      fl("act", st.act);
+      fl("reward", st.reward);
+      fl("next_obs", st.next_obs);
+      by("terminated", st.terminated);
+      by("truncated", st.truncated);
+    }
+  }
+
+  static double last_csv_step(const std::string& path) {
+    if (!file_exists(path)) return -1;
+    std::ifstream in(path);
+    std::string line, last;
+    std::getline(in, line);  // header
+    while (std::getline(in, line))
+      if (!line.empty()) last = line;
+    return last.empty() ? -1 : std::strtod(last.c_str(), nullptr);
+  }
+
+  TrainSummary run(bool resume) {
+    rd.create();
+    if (resume) {
+      load_checkpoint();
+      last_logged_step = last_csv_step(rd.progress_csv());
+    } else {
+      pool->reset();
+      if (learner) learner->pretrain();
+    }
+    csv = std::make_unique<CsvLogger>(rd.progress_csv(), columns(), resume);
+    t_start = now_seconds();
+    ProgressLine line(cfg.progress);
+    double last_line = -1;
+    for (;;) {
+      if (total_step >= next_eval) {
+        evaluate_and_log();
+        next_eval += cfg.eval_every;
+        while (next_eval <= total_step) next_eval += cfg.eval_every;
+      }
+      if (total_step >= cfg.steps) break;
+      if (total_step >= next_ckpt) {
+        if (total_step > 0) save_checkpoint();
+        next_ckpt += cfg.checkpoint_every;
+        while (next_ckpt <= total_step) next_ckpt += cfg.checkpoint_every;
+      }
+      collect_step();
+      maybe_update();
+      const double t = now_seconds();
+      if (t - last_line > 0.5) {
+        progress_line(line);
+        last_line = t;
+      }
+    }
+    progress_line(line);
+    line.finish();
+    save_checkpoint();
+
+    TrainSummary sum;
+    sum.steps = total_step;
+    sum.wall_s = wall();
+    sum.episodes = episodes;
+    sum.evals = evals;
+    const size_t k = std::min(evals.size(), static_cast<size_t>(std::max(1, cfg.final_window)));
+    double acc = 0;
+    for (size_t i = evals.size() - k; i < evals.size(); ++i) acc += evals[i].mean;
+    sum.final_score = k ? acc / static_cast<double>(k) : std::nan("");
+
+    Json out = Json::object();
+    out.set("final_score", sum.final_score).set("final_window", static_cast<int64_t>(k));
+    out.set("steps", sum.steps).set("wall_s", sum.wall_s).set("episodes", sum.episodes);
+    out.set("updates", updates).set("env_id", cfg.env_id).set("algo", trainer.name());
+    out.set("method", cfg.method).set("seed", cfg.seed);
+    out.set("last_eval_return_mean", evals.empty() ? NAN : evals.back().mean);
+    out.set("unstable_episodes", pool->unstable_count());
+    if (learner) {
+      const Json extra = Json::parse(learner->summary_json());
+      if (extra.is_object())
+        for (const auto& [key, v] : extra.as_object()) out.set(key, v);
+    }
+    if (cfg.extra_summary.is_object())
+      for (const auto& [key, v] : cfg.extra_summary.as_object()) out.set(key, v);
+    atomic_write_file(rd.summary_json(), out.dump(2) + "\n");
+    return sum;
+  }
+};
+
+TrainLoop::TrainLoop(TrainConfig config, RlTrainer& trainer, RewardLearner* learner, RunDir run_dir)
+    : impl_(std::make_unique<Impl>(std::move(config), trainer, learner, std::move(run_dir))) {}
+
+TrainLoop::~TrainLoop() = default;
+
+TrainSummary TrainLoop::run(bool resume) { return impl_->run(resume); }
+
+}  // namespace vild

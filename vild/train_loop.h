@@ -1,0 +1,94 @@
+// vild/train_loop.h: one training loop for RL and every imitation method (reference section 2.4).
+//
+// On-policy trainers (TRPO, PPO): whole episodes are collected across the env pool until the
+// buffer holds at least batch_size rows; then the reward learner (if any) makes its updates on
+// the whole batch, the trainer makes one update, and the buffer is cleared. Off-policy (SAC):
+// random actions for the first random_steps env steps, one reward update and one trainer update
+// per env step from update_after on. Evaluation runs M greedy episodes on separate envs every E
+// env steps, before any update at that step (so step 0 evaluates the untrained policy).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "envs/env.h"
+#include "vild/json.h"
+#include "vild/run_dir.h"
+
+namespace vild {
+
+class RlTrainer;
+class RewardLearner;
+
+struct TrainConfig {
+  std::string env_id;
+  int64_t steps = 1000000;      // env steps (over all envs of the pool)
+  uint64_t seed = 1;
+  int num_envs = 1;             // training envs in the pool (the reference uses 1)
+  int threads = 1;              // env pool threads
+  int64_t eval_every = 0;       // E; 0 = max(1, steps / 1000) as the reference
+  int eval_episodes = 10;       // M
+  int final_window = 100;       // final score = mean of the last this many evaluations
+  int64_t checkpoint_every = 0; // 0 = 10 * E (the reference's model-save interval)
+  /// false (reference): the time limit ends the episode as a true terminal (mask 0);
+  /// true: truncated episodes are bootstrapped from the final observation
+  bool bootstrap_truncation = false;
+  int64_t random_steps = 10000; // off-policy: uniform random actions while step < this
+  int64_t update_after = 1000;  // off-policy: first update at this step
+  int64_t replay_capacity = 1000000;
+  bool save_buffer = true;      // off-policy: keep the replay buffer in checkpoints (exact resume)
+  bool progress = true;         // live progress line on stderr
+  std::string method = "rl";    // for the summary: "rl", "vild", "gail", ...
+  Json extra_summary;           // merged into summary.json (the resolved config, data info...)
+};
+
+struct EvalResult {
+  int64_t step = 0;
+  double mean = 0, se = 0, min = 0, max = 0;
+  std::vector<double> returns;
+};
+
+struct TrainSummary {
+  double final_score = 0;
+  int64_t steps = 0;
+  double wall_s = 0;
+  int64_t episodes = 0;
+  std::vector<EvalResult> evals;
+};
+
+/// evaluates `episodes` greedy episodes of a trainer's policy on `pool`-like fresh envs; the
+/// returns are recorded in order of env index
+EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
+                           uint64_t seed, int threads);
+
+/// maps normalised policy actions ([-1, 1] per dim) to the env's bounds: the reference's
+/// NormalizeGymWrapper (a * |high| for symmetric bounds), here low + (a + 1)(high - low) / 2
+class ActionScaler {
+ public:
+  explicit ActionScaler(const envs::EnvSpec& spec);
+  /// in-place on n rows
+  void apply(float* actions, int64_t n) const;
+
+ private:
+  std::vector<float> scale_, offset_;
+  int dim_;
+};
+
+class TrainLoop {
+ public:
+  /// learner may be null (plain RL with the env's reward)
+  TrainLoop(TrainConfig config, RlTrainer& trainer, RewardLearner* learner, RunDir run_dir);
+  ~TrainLoop();
+
+  /// runs to config.steps; with resume, continues from run_dir's latest checkpoint
+  TrainSummary run(bool resume);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vild
