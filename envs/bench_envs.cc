@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <ostream>
 #include <random>
@@ -35,8 +36,10 @@ double time_loop(double seconds, int per_call, StepFn&& step) {
     elapsed = seconds_since(start);
     if (elapsed >= seconds) break;
     // check the clock about every millisecond
-    if (elapsed * 1000.0 < static_cast<double>(calls)) check_every = std::max(1, check_every / 2);
-    else check_every = std::min(check_every * 2, 1 << 16);
+    if (elapsed * 1000.0 < static_cast<double>(calls))
+      check_every = std::max(1, check_every / 2);
+    else
+      check_every = std::min(check_every * 2, 1 << 16);
   }
   return static_cast<double>(calls) * per_call / elapsed;
 }
@@ -56,29 +59,47 @@ std::vector<float> random_actions(const EnvSpec& spec, int rows, uint64_t seed) 
 
 constexpr int kActionRing = 1024;
 
-double measure_env(const std::string& id, const BenchOptions& opts) {
+struct EnvMeasurement {
+  double steps_per_sec = 0.0;
+  double mean_episode_length = 0.0;  // of the episodes that ended during the measurement
+};
+
+EnvMeasurement measure_env(const std::string& id, const BenchOptions& opts) {
   auto env = make_env(id);
   const EnvSpec& spec = env->spec();
   const auto actions = random_actions(spec, kActionRing, opts.seed);
   std::vector<float> obs(static_cast<size_t>(spec.obs_dim));
   env->reset(obs.data(), opts.seed);
-  return time_loop(opts.seconds_per_measurement, 1, [&](int k) {
+  int64_t episodes = 0, episode_steps = 0;
+  EnvMeasurement out;
+  out.steps_per_sec = time_loop(opts.seconds_per_measurement, 1, [&](int k) {
     const float* a = actions.data() + static_cast<size_t>(k % kActionRing) * spec.act_dim;
     const StepResult r = env->step(a, obs.data());
-    if (r.terminated || r.truncated) env->reset(obs.data());
+    if (r.terminated || r.truncated) {
+      ++episodes;
+      episode_steps += env->elapsed_steps();
+      env->reset(obs.data());
+    }
   });
+  out.mean_episode_length = episodes > 0 ? static_cast<double>(episode_steps) / episodes
+                                         : static_cast<double>(spec.max_episode_steps);
+  return out;
 }
 
-double measure_limit(const std::string& id, const BenchOptions& opts) {
+/// bare physics; restarts every `episode_length` steps, the env's mean episode length, so that
+/// the limit sees the same mix of standing and fallen states as Env::step (which resets on
+/// termination) rather than a model lying on the floor with many contacts
+double measure_limit(const std::string& id, const BenchOptions& opts, double episode_length) {
   auto env = make_env(id);
   auto* mj = dynamic_cast<MujocoEnv*>(env.get());
-  if (!mj) return measure_env(id, opts);
+  if (!mj) return measure_env(id, opts).steps_per_sec;
   const mjModel* m = mj->model();
   mjData* d = mj_makeData(m);
   if (!d) throw std::runtime_error("bench_envs: mj_makeData failed for " + id);
   const EnvSpec& spec = env->spec();
   const auto actions = random_actions(spec, kActionRing, opts.seed);
   const int frame_skip = spec.frame_skip;
+  const int restart = std::max(1, static_cast<int>(std::lround(episode_length)));
   int steps = 0;
   double sps = 0.0;
   try {
@@ -86,8 +107,7 @@ double measure_limit(const std::string& id, const BenchOptions& opts) {
       const float* a = actions.data() + static_cast<size_t>(k % kActionRing) * spec.act_dim;
       for (int i = 0; i < m->nu; ++i) d->ctrl[i] = a[i];
       for (int s = 0; s < frame_skip; ++s) mj_step(m, d);
-      // start over at the episode limit, as an env would (keeps contacts representative)
-      if (++steps >= spec.max_episode_steps) {
+      if (++steps >= restart) {
         mj_resetData(m, d);
         steps = 0;
       }
@@ -111,8 +131,9 @@ double measure_pool(const std::string& id, int threads, int num_envs, const Benc
   const auto actions = random_actions(spec, kBatches * num_envs, opts.seed + 1);
   pool.reset();
   const size_t stride = static_cast<size_t>(num_envs) * spec.act_dim;
-  return time_loop(opts.seconds_per_measurement, num_envs,
-                   [&](int k) { pool.step(actions.data() + static_cast<size_t>(k % kBatches) * stride); });
+  return time_loop(opts.seconds_per_measurement, num_envs, [&](int k) {
+    pool.step(actions.data() + static_cast<size_t>(k % kBatches) * stride);
+  });
 }
 
 }  // namespace
@@ -135,12 +156,13 @@ std::vector<BenchRow> bench_envs(const BenchOptions& opts) {
 
   std::vector<BenchRow> rows;
   for (const auto& id : ids) {
-    const double limit = measure_limit(id, opts);
+    const EnvMeasurement single = measure_env(id, opts);
+    const double limit = measure_limit(id, opts, single.mean_episode_length);
     auto add = [&](const std::string& mode, int threads, int envs, double sps) {
       rows.push_back({id, mode, threads, envs, sps, limit > 0 ? sps / limit : 0.0});
     };
     add("limit", 1, 1, limit);
-    add("env", 1, 1, measure_env(id, opts));
+    add("env", 1, 1, single.steps_per_sec);
     for (int t : opts.pool_threads)
       for (int n : opts.pool_envs) add("pool", t, n, measure_pool(id, t, n, opts));
   }

@@ -2,8 +2,9 @@
 //
 // Per env id it measures, in env steps per second:
 //   "limit": the raw single-thread physics limit: bare mj_step x frame_skip on one mjData with
-//            random ctrl (no observation, reward or Env overhead); for Box2D/analytic envs,
-//            Env::step on one thread (there is no cheaper entry point)
+//            random ctrl (no observation, reward or Env overhead), restarted from qpos0 every
+//            <the env's mean episode length> steps so that it simulates a comparable mix of
+//            states; for Box2D/analytic envs, Env::step on one thread (no cheaper entry point)
 //   "env":   Env::step on one thread with random actions (auto-reset when an episode ends)
 //   "pool":  EnvPool::step with random actions, for each thread count x env count asked for
 // ratio_to_limit = steps_per_sec / (the env's limit). Pool ratios above 1 need several threads.
@@ -17,8 +18,8 @@
 namespace vild::envs {
 
 struct BenchOptions {
-  std::vector<std::string> env_ids;                    // empty: every registered env
-  double seconds_per_measurement = 0.5;                // wall time of each measurement (> 0)
+  std::vector<std::string> env_ids;      // empty: every registered env
+  double seconds_per_measurement = 0.5;  // wall time of each measurement (> 0)
   std::vector<int> pool_threads = {1, 2};
   std::vector<int> pool_envs = {1, 2, 4, 8, 16, 32, 64};
   uint64_t seed = 0;

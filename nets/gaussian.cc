@@ -1,9 +1,9 @@
 #include "nets/gaussian.h"
 
-#include <cmath>
-
 #include <ATen/Functions.h>
 #include <ATen/TensorOperators.h>
+
+#include <cmath>
 
 namespace vild::nets {
 

@@ -1,8 +1,8 @@
 #include "nets/gaussian_policy.h"
 
-#include <cmath>
-
 #include <ATen/Functions.h>
+
+#include <cmath>
 
 #include "nets/gaussian.h"
 #include "vild/error.h"
@@ -32,7 +32,7 @@ GaussianPolicyImpl::GaussianPolicyImpl(const GaussianPolicyOptions& options) : o
 GaussianParams GaussianPolicyImpl::forward(const at::Tensor& obs) {
   at::Tensor h = trunk_->forward(obs);
   GaussianParams p;
-  p.mean = at::tanh(mean_head_->forward(h));
+  p.mean = fast_tanh(mean_head_->forward(h));
   if (log_std_head_) {
     p.log_std = at::clamp(log_std_head_->forward(h), kLogStdMin, kLogStdMax);
   } else {

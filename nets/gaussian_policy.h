@@ -8,9 +8,6 @@
 // Log-probabilities and entropies are per row: [B] (the reference keeps a trailing dim of 1).
 #pragma once
 
-#include <cstdint>
-#include <vector>
-
 #include <ATen/core/Generator.h>
 #include <ATen/core/Tensor.h>
 #include <c10/util/Optional.h>
@@ -18,6 +15,9 @@
 #include <torch/nn/module.h>
 #include <torch/nn/modules/linear.h>
 #include <torch/nn/pimpl.h>
+
+#include <cstdint>
+#include <vector>
 
 #include "nets/mlp.h"
 

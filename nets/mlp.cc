@@ -1,14 +1,86 @@
 #include "nets/mlp.h"
 
-#include <torch/nn/init.h>
-
+#include <ATen/Functions.h>
+#include <ATen/TensorOperators.h>
 #include <ATen/ops/relu.h>
 #include <ATen/ops/tanh.h>
 #include <c10/core/GradMode.h>
+#include <torch/csrc/autograd/custom_function.h>
+#include <torch/nn/init.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 
 #include "vild/error.h"
 
 namespace vild::nets {
+
+namespace {
+
+// this libtorch build evaluates at::tanh element by element (~2 ns per float, 20x a multiply).
+// Eigen's rational approximation (generic_fast_tanh_float: a couple of ulp) is used instead: an
+// AVX2/FMA loop when the CPU has them (8 floats per instruction), Eigen's SSE packets otherwise.
+__attribute__((target("avx2,fma"))) void tanh_avx2(const float* in, float* out, int64_t n) {
+  for (int64_t i = 0; i < n; ++i) {
+    const float a = in[i];
+    const float x = std::max(std::min(a, 7.99881172180175781f), -7.99881172180175781f);
+    const float x2 = x * x;
+    float p = std::fma(x2, -2.76076847742355e-16f, 2.00018790482477e-13f);
+    p = std::fma(x2, p, -8.60467152213735e-11f);
+    p = std::fma(x2, p, 5.12229709037114e-08f);
+    p = std::fma(x2, p, 1.48572235717979e-05f);
+    p = std::fma(x2, p, 6.37261928875436e-04f);
+    p = std::fma(x2, p, 4.89352455891786e-03f);
+    p = x * p;
+    float q = std::fma(x2, 1.19825839466702e-06f, 1.18534705686654e-04f);
+    q = std::fma(x2, q, 2.26843463243900e-03f);
+    q = std::fma(x2, q, 4.89352518554385e-03f);
+    out[i] = std::fabs(a) < 0.0004f ? x : p / q;
+  }
+}
+
+bool cpu_has_avx2_fma() {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+}
+
+at::Tensor eigen_tanh(const at::Tensor& x) {
+  at::Tensor xc = x.contiguous();
+  at::Tensor y = at::empty_like(xc);
+  if (cpu_has_avx2_fma()) {
+    tanh_avx2(xc.data_ptr<float>(), y.data_ptr<float>(), xc.numel());
+    return y;
+  }
+  const Eigen::Index n = static_cast<Eigen::Index>(xc.numel());
+  Eigen::Map<Eigen::ArrayXf>(y.data_ptr<float>(), n) =
+      Eigen::Map<const Eigen::ArrayXf>(xc.data_ptr<float>(), n).tanh();
+  return y;
+}
+
+// autograd wrapper: d tanh(x) = 1 - tanh(x)^2, from the saved output
+struct EigenTanh : public torch::autograd::Function<EigenTanh> {
+  static at::Tensor forward(torch::autograd::AutogradContext* ctx, const at::Tensor& x) {
+    at::Tensor y = eigen_tanh(x);
+    ctx->save_for_backward({y});
+    return y;
+  }
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad) {
+    at::Tensor y = ctx->get_saved_variables()[0];
+    return {grad[0] * (1.0 - y.square())};
+  }
+};
+
+}  // namespace
+
+at::Tensor fast_tanh(const at::Tensor& x) {
+  if (x.scalar_type() != at::kFloat || !x.device().is_cpu() || x.numel() == 0) {
+    return at::tanh(x);
+  }
+  if (c10::GradMode::is_enabled() && x.requires_grad()) return EigenTanh::apply(x);
+  return eigen_tanh(x);
+}
 
 Activation parse_activation(const std::string& name) {
   if (name == "tanh") return Activation::kTanh;
@@ -19,7 +91,7 @@ Activation parse_activation(const std::string& name) {
 std::string to_string(Activation act) { return act == Activation::kTanh ? "tanh" : "relu"; }
 
 at::Tensor apply_activation(const at::Tensor& x, Activation act) {
-  return act == Activation::kTanh ? at::tanh(x) : at::relu(x);
+  return act == Activation::kTanh ? fast_tanh(x) : at::relu(x);
 }
 
 void init_output_head(torch::nn::Linear& layer) {
@@ -35,7 +107,8 @@ MlpImpl::MlpImpl(int64_t in_dim, std::vector<int64_t> hidden, Activation act, in
   for (size_t i = 0; i < hidden.size(); ++i) {
     VILD_CHECK(hidden[i] >= 1, "Mlp: hidden width ", i, " must be >= 1, got ", hidden[i],
                " (e.g. --hidden 100,100)");
-    layers_.push_back(register_module("l" + std::to_string(i), torch::nn::Linear(width, hidden[i])));
+    layers_.push_back(
+        register_module("l" + std::to_string(i), torch::nn::Linear(width, hidden[i])));
     width = hidden[i];
   }
   if (out_dim > 0) {
@@ -47,6 +120,23 @@ MlpImpl::MlpImpl(int64_t in_dim, std::vector<int64_t> hidden, Activation act, in
 int64_t MlpImpl::out_features() const {
   if (head_) return head_->options.out_features();
   return layers_.empty() ? in_dim_ : layers_.back()->options.out_features();
+}
+
+at::Tensor MlpImpl::forward_shared(const at::Tensor& shared, const at::Tensor& rows) {
+  const int64_t b = shared.size(0), s = shared.size(1), r = rows.size(1);
+  VILD_CHECK(b > 0 && rows.size(0) % b == 0 && s + r == in_dim_, "Mlp::forward_shared: shared ",
+             shared.sizes(), " and rows ", rows.sizes(), " do not split an input of width ",
+             in_dim_, " into k repeats");
+  const int64_t k = rows.size(0) / b;
+  const torch::nn::Linear& first = layers_.empty() ? head_ : layers_.front();
+  const at::Tensor& w = first->weight;
+  at::Tensor zs = at::addmm(first->bias, shared, w.narrow(1, 0, s).t());  // [B, H]
+  at::Tensor zr = at::mm(rows, w.narrow(1, s, r).t());                    // [k B, H]
+  at::Tensor z = (zr.view({k, b, -1}) + zs).view({k * b, -1});
+  if (layers_.empty()) return z;
+  at::Tensor h = apply_activation(z, act_);
+  for (size_t i = 1; i < layers_.size(); ++i) h = apply_activation(layers_[i]->forward(h), act_);
+  return head_ ? head_->forward(h) : h;
 }
 
 at::Tensor MlpImpl::forward(const at::Tensor& x) {

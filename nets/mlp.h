@@ -5,13 +5,13 @@
 // reference's head init (weight * 0.1, bias 0).
 #pragma once
 
-#include <cstdint>
-#include <string>
-#include <vector>
-
 #include <torch/nn/module.h>
 #include <torch/nn/modules/linear.h>
 #include <torch/nn/pimpl.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
 
 namespace vild::nets {
 
@@ -20,6 +20,9 @@ enum class Activation { kTanh, kRelu };
 /// "tanh" or "relu"; throws vild::Error otherwise
 Activation parse_activation(const std::string& name);
 std::string to_string(Activation act);
+/// tanh for float32 CPU tensors through a vectorised kernel (autograd-aware); at::tanh otherwise.
+/// Agrees with at::tanh to ~1e-7 (this libtorch build's at::tanh is scalar and ~20x slower).
+at::Tensor fast_tanh(const at::Tensor& x);
 /// applies the activation elementwise
 at::Tensor apply_activation(const at::Tensor& x, Activation act);
 
@@ -34,6 +37,10 @@ struct MlpImpl : torch::nn::Module {
   MlpImpl(int64_t in_dim, std::vector<int64_t> hidden, Activation act, int64_t out_dim = 0);
 
   at::Tensor forward(const at::Tensor& x);
+  /// forward on rows [shared_i, rows_j] where `shared` [B, s] is repeated k = rows.size(0) / B
+  /// times: equals forward(cat({shared.repeat({k, 1}), rows}, 1)) but projects `shared` through
+  /// the first layer only once (SAC's antithetic batches share the state)
+  at::Tensor forward_shared(const at::Tensor& shared, const at::Tensor& rows);
 
   int64_t in_dim() const { return in_dim_; }
   /// width of forward()'s output

@@ -1,9 +1,9 @@
 #include "nets/module_utils.h"
 
-#include <vector>
-
 #include <ATen/Functions.h>
 #include <c10/core/GradMode.h>
+
+#include <vector>
 
 #include "vild/error.h"
 
@@ -48,8 +48,8 @@ void check_same(const std::vector<at::Tensor>& a, const std::vector<at::Tensor>&
   VILD_CHECK(a.size() == b.size(), what, ": the modules have ", a.size(), " and ", b.size(),
              " parameter tensors (build the target with the same options)");
   for (size_t i = 0; i < a.size(); ++i) {
-    VILD_CHECK(a[i].sizes() == b[i].sizes(), what, ": parameter ", i, " has shape ",
-               a[i].sizes(), " in the target but ", b[i].sizes(), " in the source");
+    VILD_CHECK(a[i].sizes() == b[i].sizes(), what, ": parameter ", i, " has shape ", a[i].sizes(),
+               " in the target but ", b[i].sizes(), " in the source");
   }
 }
 }  // namespace

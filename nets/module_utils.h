@@ -1,10 +1,10 @@
 // nets/module_utils.h: flat parameter vectors and target-network updates.
 #pragma once
 
-#include <cstdint>
-
 #include <ATen/core/Tensor.h>
 #include <torch/nn/module.h>
+
+#include <cstdint>
 
 namespace vild::nets {
 

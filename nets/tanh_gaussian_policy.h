@@ -5,13 +5,13 @@
 // default std parametrisation is the state-dependent head (param_std 1).
 #pragma once
 
-#include <cstdint>
-
 #include <ATen/core/Generator.h>
 #include <ATen/core/Tensor.h>
 #include <c10/util/Optional.h>
 #include <torch/nn/module.h>
 #include <torch/nn/pimpl.h>
+
+#include <cstdint>
 
 #include "nets/gaussian_policy.h"
 

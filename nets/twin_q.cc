@@ -19,4 +19,12 @@ at::Tensor TwinQImpl::q1(const at::Tensor& obs, const at::Tensor& act) {
   return q1_->forward(at::cat({obs, act}, -1)).squeeze(-1);
 }
 
+QValues TwinQImpl::forward_shared_obs(const at::Tensor& obs, const at::Tensor& act) {
+  return {q1_->forward_shared(obs, act).squeeze(-1), q2_->forward_shared(obs, act).squeeze(-1)};
+}
+
+at::Tensor TwinQImpl::q1_shared_obs(const at::Tensor& obs, const at::Tensor& act) {
+  return q1_->forward_shared(obs, act).squeeze(-1);
+}
+
 }  // namespace vild::nets

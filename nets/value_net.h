@@ -1,12 +1,12 @@
 // nets/value_net.h: the reference's Value (spec §1.2): MLP -> scalar with a 0.1-scaled head.
 #pragma once
 
-#include <cstdint>
-#include <vector>
-
 #include <ATen/core/Tensor.h>
 #include <torch/nn/module.h>
 #include <torch/nn/pimpl.h>
+
+#include <cstdint>
+#include <vector>
 
 #include "nets/mlp.h"
 

@@ -1,6 +1,7 @@
 #include "vild/demonstrations.h"
 
 #include <glob.h>
+#include <hdf5.h>
 
 #include <algorithm>
 #include <cfloat>
@@ -13,8 +14,6 @@
 #include <sstream>
 #include <system_error>
 #include <utility>
-
-#include <hdf5.h>
 
 #include "envs/env.h"
 #include "vild/error.h"
@@ -76,7 +75,8 @@ class QuietHdf5 {
 };
 
 herr_t innermost_error(unsigned n, const H5E_error2_t* err, void* data) {
-  if (n == 0 && err != nullptr && err->desc != nullptr) *static_cast<std::string*>(data) = err->desc;
+  if (n == 0 && err != nullptr && err->desc != nullptr)
+    *static_cast<std::string*>(data) = err->desc;
   return 0;
 }
 
@@ -90,17 +90,28 @@ std::string hdf5_detail() {
 
 std::string type_class_name(H5T_class_t cls) {
   switch (cls) {
-    case H5T_INTEGER: return "integer";
-    case H5T_FLOAT: return "float";
-    case H5T_STRING: return "string";
-    case H5T_BITFIELD: return "bitfield";
-    case H5T_OPAQUE: return "opaque";
-    case H5T_COMPOUND: return "compound";
-    case H5T_REFERENCE: return "reference";
-    case H5T_ENUM: return "enum";
-    case H5T_VLEN: return "variable-length";
-    case H5T_ARRAY: return "array";
-    default: return "unknown";
+    case H5T_INTEGER:
+      return "integer";
+    case H5T_FLOAT:
+      return "float";
+    case H5T_STRING:
+      return "string";
+    case H5T_BITFIELD:
+      return "bitfield";
+    case H5T_OPAQUE:
+      return "opaque";
+    case H5T_COMPOUND:
+      return "compound";
+    case H5T_REFERENCE:
+      return "reference";
+    case H5T_ENUM:
+      return "enum";
+    case H5T_VLEN:
+      return "variable-length";
+    case H5T_ARRAY:
+      return "array";
+    default:
+      return "unknown";
   }
 }
 
@@ -116,8 +127,8 @@ std::string list_keys(hid_t file) {
   if (H5Gget_info(file, &info) < 0) return "?";
   std::string keys;
   for (hsize_t i = 0; i < info.nlinks; ++i) {
-    ssize_t len = H5Lget_name_by_idx(file, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0,
-                                     H5P_DEFAULT);
+    ssize_t len =
+        H5Lget_name_by_idx(file, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
     if (len < 0) continue;
     std::string name(static_cast<size_t>(len) + 1, '\0');
     H5Lget_name_by_idx(file, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(),
@@ -158,16 +169,16 @@ NumericArray read_numeric_dataset(hid_t file, const std::string& path, const cha
   NumericArray out;
   int ndims = H5Sget_simple_extent_ndims(space.get());
   if (ndims < 0) {
-    throw Error(detail::concat(path, ": cannot read the shape of '", key, "'", hdf5_detail(),
-                               "; ", kRecreateHint));
+    throw Error(detail::concat(path, ": cannot read the shape of '", key, "'", hdf5_detail(), "; ",
+                               kRecreateHint));
   }
   out.dims.resize(static_cast<size_t>(ndims));
   if (ndims > 0) H5Sget_simple_extent_dims(space.get(), out.dims.data(), nullptr);
   hsize_t count = 1;
   for (hsize_t d : out.dims) count *= d;
   out.values.resize(static_cast<size_t>(count));
-  if (count > 0 && H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
-                           out.values.data()) < 0) {
+  if (count > 0 &&
+      H5Dread(ds.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.values.data()) < 0) {
     throw Error(detail::concat(path, ": cannot read '", key, "' ", shape_string(out.dims),
                                ": the file is truncated or corrupt", hdf5_detail(), "; ",
                                kRecreateHint));
@@ -363,8 +374,7 @@ void validate_impl(const DemoData& d, const std::string& path, int obs_dim, int 
     for (size_t i = 0; i < v.size(); ++i) {
       if (!std::isfinite(v[i])) {
         throw Error(detail::concat(path, ": ", key, "[", static_cast<int64_t>(i) / cols, ", ",
-                                   static_cast<int64_t>(i) % cols, "] is ",
-                                   format_number(v[i]),
+                                   static_cast<int64_t>(i) % cols, "] is ", format_number(v[i]),
                                    ", expected finite values; the file is corrupt or was "
                                    "recorded from a diverged rollout, drop or regenerate it"));
       }
@@ -376,7 +386,8 @@ void validate_impl(const DemoData& d, const std::string& path, int obs_dim, int 
   for (int64_t i = 0; i < n; ++i) {
     float m = d.masks[static_cast<size_t>(i)];
     VILD_CHECK(m == 0.0f || m == 1.0f, path, ": ", kMasksKey, "[", i, "] is ", format_number(m),
-               ", expected 0 or 1 (mask = 1 - done, 0 at the last row of each episode)");
+               ", expected 0 or 1 (mask = 1 - done, 0 at the last row of each episode); regenerate "
+               "the file");
   }
   VILD_CHECK(d.masks.back() == 0.0f, path, ": ", kMasksKey, " is 1 at the last row (", n - 1,
              "), expected 0: the file must end with a whole episode; cut it after the last "
@@ -385,9 +396,7 @@ void validate_impl(const DemoData& d, const std::string& path, int obs_dim, int 
 
 std::string base_name(const std::string& path) { return fs::path(path).filename().string(); }
 
-bool starts_with(const std::string& s, const char* prefix) {
-  return s.rfind(prefix, 0) == 0;
-}
+bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
 
 std::string infer_state_convention(const std::string& env_id) {
   return starts_with(env_id, "LunarLander") ? kStateConventionSt1 : kStateConventionSt;
@@ -402,11 +411,21 @@ std::string json_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
       default:
         if (static_cast<unsigned char>(c) < 0x20) {
           char buf[8];
@@ -503,7 +522,8 @@ DemoFile read_demo_file(const std::string& path) {
   for (size_t i = 0; i < masks.values.size(); ++i) {
     double m = masks.values[i];
     VILD_CHECK(m == 0.0 || m == 1.0, path, ": ", kMasksKey, "[", i, "] is ", format_number(m),
-               ", expected 0 or 1 (mask = 1 - done, 0 at the last row of each episode)");
+               ", expected 0 or 1 (mask = 1 - done, 0 at the last row of each episode); regenerate "
+               "the file");
     d.masks[i] = static_cast<float>(m);
   }
 
@@ -576,8 +596,7 @@ void write_demo_file(const std::string& path, const DemoData& data, DemoProvenan
                     H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, data.states.data());
       write_dataset(file.get(), tmp, kActionsKey, {n, static_cast<hsize_t>(data.act_dim)},
                     H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, data.actions.data());
-      write_dataset(file.get(), tmp, kMasksKey, {n}, H5T_STD_I32LE, H5T_NATIVE_INT32,
-                    masks.data());
+      write_dataset(file.get(), tmp, kMasksKey, {n}, H5T_STD_I32LE, H5T_NATIVE_INT32, masks.data());
       write_dataset(file.get(), tmp, kRewardsKey, {n}, H5T_IEEE_F32LE, H5T_NATIVE_FLOAT,
                     data.rewards.data());
       H5Id root(H5Gopen2(file.get(), "/", H5P_DEFAULT), H5Gclose);
@@ -586,8 +605,7 @@ void write_demo_file(const std::string& path, const DemoData& data, DemoProvenan
       write_attr_string(root.get(), tmp, "noise_model", provenance.noise_model);
       write_attr_number(root.get(), tmp, "noise_level", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
                         &provenance.noise_level);
-      write_attr_number(root.get(), tmp, "seed", H5T_STD_I64LE, H5T_NATIVE_INT64,
-                        &provenance.seed);
+      write_attr_number(root.get(), tmp, "seed", H5T_STD_I64LE, H5T_NATIVE_INT64, &provenance.seed);
       write_attr_string(root.get(), tmp, "expert", provenance.expert);
       write_attr_string(root.get(), tmp, "vild_version", provenance.vild_version);
       write_attr_string(root.get(), tmp, "state_convention", provenance.state_convention);
@@ -654,7 +672,8 @@ std::vector<std::string> expand_demo_inputs(const std::vector<std::string>& inpu
                  "(e.g. 'TRAJ_h5/HalfCheetah-v2/*_normal*.h5')");
       for (const auto& f : found) add(f);
     } else {
-      throw Error(detail::concat(input, ": no such file or directory (expected an .h5 file, a "
+      throw Error(detail::concat(input,
+                                 ": no such file or directory (expected an .h5 file, a "
                                  "directory of .h5 files or a glob pattern)"));
     }
   }
@@ -699,10 +718,10 @@ Demonstrations Demonstrations::from_files(std::vector<DemoFile> files,
   Demonstrations out;
   out.obs_dim_ = options.obs_dim > 0 ? options.obs_dim : files.front().data.obs_dim;
   out.act_dim_ = options.act_dim > 0 ? options.act_dim : files.front().data.act_dim;
-  const std::string dims_from = options.obs_dim > 0 || options.act_dim > 0
-                                    ? (options.env_id.empty() ? std::string("the env")
-                                                              : "env '" + options.env_id + "'")
-                                    : "the first file '" + files.front().path + "'";
+  const std::string dims_from =
+      options.obs_dim > 0 || options.act_dim > 0
+          ? (options.env_id.empty() ? std::string("the env") : "env '" + options.env_id + "'")
+          : "the first file '" + files.front().path + "'";
   std::string env_from;  // which file set env_id_
   out.env_id_ = options.env_id;
   std::string convention_from;
@@ -713,15 +732,16 @@ Demonstrations Demonstrations::from_files(std::vector<DemoFile> files,
     const std::string& fenv = f.provenance.env_id;
     if (!fenv.empty()) {
       if (!options.env_id.empty()) {
-        VILD_CHECK(!options.check_env_id || fenv == options.env_id, f.path, ": the file is for env '",
-                   fenv, "' but the env is '", options.env_id, "'; load demonstrations made for ",
-                   options.env_id, " (or set check_env_id = false)");
+        VILD_CHECK(!options.check_env_id || fenv == options.env_id, f.path,
+                   ": the file is for env '", fenv, "' but the env is '", options.env_id,
+                   "'; load demonstrations made for ", options.env_id,
+                   " (or set check_env_id = false)");
       } else if (out.env_id_.empty()) {
         out.env_id_ = fenv;
         env_from = f.path;
       } else {
-        VILD_CHECK(fenv == out.env_id_, f.path, ": the file is for env '", fenv, "' but ",
-                   env_from, " is for '", out.env_id_,
+        VILD_CHECK(fenv == out.env_id_, f.path, ": the file is for env '", fenv, "' but ", env_from,
+                   " is for '", out.env_id_,
                    "'; all demonstrations of one run must come from the same env");
       }
     }
@@ -924,8 +944,8 @@ std::string format_demo_info_table(const std::vector<DemoInfo>& infos) {
     std::snprintf(buf, sizeof(buf), "%4lld  %-*s  %-10s %6s %7lld %8lld %12.1f %9.2f %9.2f %9.3f\n",
                   static_cast<long long>(i.k), static_cast<int>(width), names[n].c_str(),
                   i.noise_model.empty() ? "?" : i.noise_model.c_str(), level,
-                  static_cast<long long>(i.rows), static_cast<long long>(i.episodes),
-                  i.mean_return, i.act_min, i.act_max, i.frac_outside_bounds);
+                  static_cast<long long>(i.rows), static_cast<long long>(i.episodes), i.mean_return,
+                  i.act_min, i.act_max, i.frac_outside_bounds);
     os << buf;
     rows += i.rows;
     episodes += i.episodes;

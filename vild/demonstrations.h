@@ -47,10 +47,10 @@ inline constexpr const char* kStateConventionSt1 = "s_t+1";
 
 /// how a demonstration file was made (root-group HDF5 attributes; file name for authors' files)
 struct DemoProvenance {
-  std::string env_id;            // e.g. "HalfCheetah-v2"; empty when unknown
-  std::string noise_model;       // "normal", "SDNTN", "heuristic", ...; empty when unknown
+  std::string env_id;       // e.g. "HalfCheetah-v2"; empty when unknown
+  std::string noise_model;  // "normal", "SDNTN", "heuristic", ...; empty when unknown
   double noise_level = std::numeric_limits<double>::quiet_NaN();  // NaN when unknown
-  int64_t seed = -1;             // -1 when unknown
+  int64_t seed = -1;                                              // -1 when unknown
   std::string expert;            // the expert policy (checkpoint path or description)
   std::string vild_version;      // vild::version() of the writer; empty for authors' files
   std::string state_convention;  // "s_t" or "s_t+1" (write_demo_file: empty means "s_t")
@@ -71,13 +71,13 @@ struct DemoData {
 struct DemoFile {
   std::string path;
   DemoData data;
-  DemoProvenance provenance;        // attributes, completed from the file name when absent;
-                                    // state_convention is inferred from the env id when there
-                                    // is no attribute, empty when the env is unknown too
-  bool has_vild_attributes = false; // true when any vild attribute was present
-  int64_t size_tag = -1;            // N<size> of the authors' file names, -1 otherwise
-  bool deterministic = false;       // "_det" suffix of the authors' file names
-  std::string expert_source_path;   // the authors' expert_source_path string, if any
+  DemoProvenance provenance;         // attributes, completed from the file name when absent;
+                                     // state_convention is inferred from the env id when there
+                                     // is no attribute, empty when the env is unknown too
+  bool has_vild_attributes = false;  // true when any vild attribute was present
+  int64_t size_tag = -1;             // N<size> of the authors' file names, -1 otherwise
+  bool deterministic = false;        // "_det" suffix of the authors' file names
+  std::string expert_source_path;    // the authors' expert_source_path string, if any
 };
 
 /// what the authors' names `<env>_TRAJ-N<size>_<noise><level %.2f>[_det].h5` say
@@ -97,10 +97,11 @@ bool parse_demo_file_name(const std::string& path, DemoFileName* out);
 /// (that is load()'s job). Throws vild::Error naming the file and the field.
 DemoFile read_demo_file(const std::string& path);
 
-/// writes (or replaces) one file in the authors' layout (float32 states/actions/rewards, int32 masks) plus the
-/// provenance attributes; vild_version is always vild::version(), an empty state_convention is
-/// written as "s_t". The data are validated first (consistent sizes, finite values, masks 0/1,
-/// last mask 0). Writes to `<path>.tmp` and renames, so a failed write leaves no partial file.
+/// writes (or replaces) one file in the authors' layout (float32 states/actions/rewards, int32
+/// masks) plus the provenance attributes; vild_version is always vild::version(), an empty
+/// state_convention is written as "s_t". The data are validated first (consistent sizes, finite
+/// values, masks 0/1, last mask 0). Writes to `<path>.tmp` and renames, so a failed write leaves no
+/// partial file.
 void write_demo_file(const std::string& path, const DemoData& data, DemoProvenance provenance);
 
 /// checks sizes, finite values, masks in {0, 1} and that the last row ends an episode; `path`
@@ -115,7 +116,7 @@ void validate_demo_data(const DemoData& data, const std::string& path, int obs_d
 std::vector<std::string> expand_demo_inputs(const std::vector<std::string>& inputs);
 
 struct DemoLoadOptions {
-  int obs_dim = 0;                  // expected dims; 0 = take them from the first file
+  int obs_dim = 0;  // expected dims; 0 = take them from the first file
   int act_dim = 0;
   std::string env_id;               // expected env; empty = any (but all files must agree)
   bool check_env_id = true;         // a file whose known env id differs from env_id is an error
@@ -125,11 +126,11 @@ struct DemoLoadOptions {
 
 /// one demonstrator k
 struct Demonstrator {
-  std::string path;              // source file
-  DemoProvenance provenance;     // of the source file (noise model/level, state convention, ...)
-  int64_t file_index = 0;        // index of the source file in load order
-  int64_t episode_index = -1;    // with one_id_per_episode: the episode within the file, else -1
-  int64_t row_begin = 0;         // global rows [row_begin, row_end)
+  std::string path;            // source file
+  DemoProvenance provenance;   // of the source file (noise model/level, state convention, ...)
+  int64_t file_index = 0;      // index of the source file in load order
+  int64_t episode_index = -1;  // with one_id_per_episode: the episode within the file, else -1
+  int64_t row_begin = 0;       // global rows [row_begin, row_end)
   int64_t row_end = 0;
   int64_t episodes = 0;
   int64_t rows() const { return row_end - row_begin; }
@@ -208,8 +209,8 @@ struct DemoInfo {
   int64_t episode_index = -1;
   int64_t rows = 0;
   int64_t episodes = 0;
-  double mean_return = 0.0;        // sum of rewards / number of episodes
-  double act_min = 0.0;            // over all action entries
+  double mean_return = 0.0;  // sum of rewards / number of episodes
+  double act_min = 0.0;      // over all action entries
   double act_max = 0.0;
   double max_abs_action = 0.0;
   std::vector<double> act_min_per_dim, act_max_per_dim;
@@ -218,8 +219,7 @@ struct DemoInfo {
 
 /// one DemoInfo per demonstrator; act_low/act_high have act_dim entries, or are empty for the
 /// normalised bounds [-1, 1] (the authors' files store normalised actions)
-std::vector<DemoInfo> summarize(const Demonstrations& demos,
-                                const std::vector<float>& act_low = {},
+std::vector<DemoInfo> summarize(const Demonstrations& demos, const std::vector<float>& act_low = {},
                                 const std::vector<float>& act_high = {});
 /// a fixed-width text table, one line per demonstrator plus a total line
 std::string format_demo_info_table(const std::vector<DemoInfo>& infos);

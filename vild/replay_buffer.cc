@@ -1,13 +1,13 @@
 #include "vild/replay_buffer.h"
 
+#include <ATen/Functions.h>
+#include <torch/serialize/input-archive.h>
+#include <torch/serialize/output-archive.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <sstream>
-
-#include <ATen/Functions.h>
-#include <torch/serialize/input-archive.h>
-#include <torch/serialize/output-archive.h>
 
 #include "vild/error.h"
 
@@ -32,8 +32,8 @@ void copy_rows_wrapped(const T* src, int64_t src_row, int64_t m, int64_t cols, T
 }
 
 // flags are stored as float 0/1 so that trainers can use them in arithmetic directly
-void copy_flags_wrapped(const uint8_t* src, int64_t src_row, int64_t m, float* dst,
-                        int64_t dst_row, int64_t capacity) {
+void copy_flags_wrapped(const uint8_t* src, int64_t src_row, int64_t m, float* dst, int64_t dst_row,
+                        int64_t capacity) {
   for (int64_t i = 0; i < m; ++i) {
     int64_t d = dst_row + i;
     if (d >= capacity) d -= capacity;
@@ -95,8 +95,8 @@ void ReplayBuffer::add(const float* obs, const float* act, const float* reward,
   size_ = std::min(capacity_, size_ + n);
 }
 
-void ReplayBuffer::add_one(const float* obs, const float* act, float reward,
-                           const float* next_obs, bool terminated, bool truncated, int64_t id) {
+void ReplayBuffer::add_one(const float* obs, const float* act, float reward, const float* next_obs,
+                           bool terminated, bool truncated, int64_t id) {
   const uint8_t term = terminated ? 1 : 0, trunc = truncated ? 1 : 0;
   add(obs, act, &reward, next_obs, &term, &trunc, store_ids_ ? &id : nullptr, 1);
 }
@@ -152,8 +152,8 @@ void ReplayBuffer::set_rng_state(const std::string& state) {
   std::istringstream is(state);
   std::mt19937_64 g;
   is >> g;
-  VILD_CHECK(!is.fail(), "ReplayBuffer::set_rng_state: could not parse the state (",
-             state.size(), " characters; pass a string returned by rng_state())");
+  VILD_CHECK(!is.fail(), "ReplayBuffer::set_rng_state: could not parse the state (", state.size(),
+             " characters; pass a string returned by rng_state())");
   gen_ = g;
 }
 
@@ -188,8 +188,8 @@ void ReplayBuffer::load(const std::string& path) {
   }
   at::Tensor meta;
   ar.read("meta", meta);
-  VILD_CHECK(meta.numel() == 7 && meta.scalar_type() == at::kLong,
-             "ReplayBuffer::load: '", path, "' has no valid header (not a replay buffer file)");
+  VILD_CHECK(meta.numel() == 7 && meta.scalar_type() == at::kLong, "ReplayBuffer::load: '", path,
+             "' has no valid header (not a replay buffer file)");
   const int64_t* m = meta.data_ptr<int64_t>();
   VILD_CHECK(m[0] == kFormatVersion, "ReplayBuffer::load: '", path, "' has format version ", m[0],
              " but this build reads version ", kFormatVersion, " (re-save the buffer)");
@@ -201,8 +201,8 @@ void ReplayBuffer::load(const std::string& path) {
              " (construct the buffer with the saved capacity)");
   VILD_CHECK((m[4] != 0) == store_ids_, "ReplayBuffer::load: '", path, "' ",
              m[4] != 0 ? "stores" : "does not store", " ids but this buffer ",
-             store_ids_ ? "does" : "does not", " (construct with store_ids = ",
-             m[4] != 0 ? "true" : "false", ")");
+             store_ids_ ? "does" : "does not",
+             " (construct with store_ids = ", m[4] != 0 ? "true" : "false", ")");
   const int64_t size = m[5], next = m[6];
   VILD_CHECK(size >= 0 && size <= capacity_ && next >= 0 && next < capacity_,
              "ReplayBuffer::load: '", path, "' has an invalid position (size ", size, ", next ",

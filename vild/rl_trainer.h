@@ -44,6 +44,9 @@ class RlTrainer {
   /// log pi(a|s) [B] under the current policy, no gradient (AIRL's discriminator needs it)
   virtual at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) = 0;
 
+  /// reseeds the trainer's own random stream (action sampling), e.g. for demonstration collection
+  virtual void seed_sampler(uint64_t seed) = 0;
+
   /// all nets, targets, optimisers and scalars needed to resume exactly
   virtual void save(torch::serialize::OutputArchive& archive) const = 0;
   virtual void load(torch::serialize::InputArchive& archive) = 0;

@@ -28,3 +28,4 @@ void set_torch_threads(int threads) {
 }
 
 }  // namespace vild
+

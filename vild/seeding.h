@@ -17,3 +17,4 @@ void seed_torch(uint64_t seed);
 void set_torch_threads(int threads);
 
 }  // namespace vild
+

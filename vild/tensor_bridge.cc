@@ -1,9 +1,9 @@
 #include "vild/tensor_bridge.h"
 
-#include <cstring>
-
 #include <ATen/Functions.h>
 #include <torch/csrc/autograd/generated/variable_factories.h>
+
+#include <cstring>
 
 #include "vild/error.h"
 
@@ -15,9 +15,8 @@ at::TensorOptions float_options() { return at::TensorOptions().dtype(at::kFloat)
 void check_dims(const void* data, int64_t rows, int64_t cols) {
   VILD_CHECK(rows >= 0 && cols >= 0, "view_rows: shape must be non-negative, got [", rows, ", ",
              cols, "] (pass the row and column counts of the buffer)");
-  VILD_CHECK(data != nullptr || rows * cols == 0,
-             "view_rows: null data for a non-empty view of [", rows, ", ", cols,
-             "] (pass the buffer's data pointer)");
+  VILD_CHECK(data != nullptr || rows * cols == 0, "view_rows: null data for a non-empty view of [",
+             rows, ", ", cols, "] (pass the buffer's data pointer)");
 }
 }  // namespace
 

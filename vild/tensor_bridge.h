@@ -5,10 +5,10 @@
 // the array must outlive the tensor and must not be reallocated while the view is in use.
 #pragma once
 
+#include <ATen/core/Tensor.h>
+
 #include <cstdint>
 #include <vector>
-
-#include <ATen/core/Tensor.h>
 
 namespace vild {
 

@@ -126,7 +126,7 @@ struct TrainLoop::Impl {
   std::vector<uint8_t> term_rows, trunc_rows;
 
   int64_t total_step = 0, episodes = 0, next_eval = 0, next_ckpt = 0, updates = 0;
-  double wall_offset = 0, t_start = 0;
+  double wall_offset = 0, t_start = 0, last_ckpt_time = -1e18;
   bool evals_done_reseed = false;  // the eval pool is seeded once, then continues its streams
   std::vector<EvalResult> evals;
   std::vector<double> recent_returns;  // training episodes since the last log line
@@ -451,13 +451,16 @@ struct TrainLoop::Impl {
       Stage& st = stage[i];
       st.clear();
       const std::string p = "stage" + std::to_string(i) + "_";
-      at::Tensor t;
       auto fl = [&](const char* name, std::vector<float>& v) {
+        at::Tensor t;
         ar.read(p + name, t);
+        t = t.to(at::kFloat).contiguous();
         v.assign(t.data_ptr<float>(), t.data_ptr<float>() + t.numel());
       };
       auto by = [&](const char* name, std::vector<uint8_t>& v) {
+        at::Tensor t;
         ar.read(p + name, t);
+        t = t.to(at::kByte).contiguous();
         v.assign(t.data_ptr<uint8_t>(), t.data_ptr<uint8_t>() + t.numel());
       };
       fl("obs", st.obs);
@@ -500,7 +503,10 @@ struct TrainLoop::Impl {
       }
       if (total_step >= cfg.steps) break;
       if (total_step >= next_ckpt) {
-        if (total_step > 0) save_checkpoint();
+        if (total_step > 0 && now_seconds() - last_ckpt_time >= cfg.checkpoint_min_interval_s) {
+          save_checkpoint();
+          last_ckpt_time = now_seconds();
+        }
         next_ckpt += cfg.checkpoint_every;
         while (next_ckpt <= total_step) next_ckpt += cfg.checkpoint_every;
       }

@@ -33,6 +33,8 @@ struct TrainConfig {
   int eval_episodes = 10;       // M
   int final_window = 100;       // final score = mean of the last this many evaluations
   int64_t checkpoint_every = 0; // 0 = 10 * E (the reference's model-save interval)
+  /// and at most one checkpoint per this many wall seconds (the last one is always written)
+  double checkpoint_min_interval_s = 60.0;
   /// false (reference): the time limit ends the episode as a true terminal (mask 0);
   /// true: truncated episodes are bootstrapped from the final observation
   bool bootstrap_truncation = false;

@@ -9,8 +9,8 @@ namespace vild::algo {
 
 namespace {
 at::Tensor as_float_vector(const at::Tensor& t, const char* name, int64_t n) {
-  VILD_CHECK(t.defined() && t.dim() == 1 && t.size(0) == n, "compute_gae: ", name,
-             " must be a [", n, "] vector, got ",
+  VILD_CHECK(t.defined() && t.dim() == 1 && t.size(0) == n, "compute_gae: ", name, " must be a [",
+             n, "] vector, got ",
              t.defined() ? c10::str(t.sizes()) : std::string("an undefined tensor"));
   return t.detach().to(at::kFloat).contiguous();
 }
@@ -24,8 +24,7 @@ at::Tensor normalize_advantages(const at::Tensor& advantages) {
 GaeResult compute_gae(const at::Tensor& rewards, const at::Tensor& values,
                       const at::Tensor& next_values, const at::Tensor& terminated,
                       const at::Tensor& truncated, const GaeOptions& options) {
-  VILD_CHECK(rewards.defined() && rewards.dim() == 1,
-             "compute_gae: rewards must be a [N] vector");
+  VILD_CHECK(rewards.defined() && rewards.dim() == 1, "compute_gae: rewards must be a [N] vector");
   const int64_t n = rewards.size(0);
   at::Tensor r = as_float_vector(rewards, "rewards", n);
   at::Tensor v = as_float_vector(values, "values", n);

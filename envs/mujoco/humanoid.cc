@@ -47,8 +47,8 @@ class Humanoid final : public MujocoEnv {
     for (int i = 0; i < 6 * kNbody; ++i) impact_cost += d->cfrc_ext[i] * d->cfrc_ext[i];
     impact_cost = std::min(0.5e-6 * impact_cost, 10.0);
     // 0.25 * delta / timestep (not dt): effectively 1.25 x the COM velocity
-    r.reward = 0.25 * (com_after - com_before) / m->opt.timestep - 0.1 * ctrl_cost - impact_cost +
-               5.0;
+    r.reward =
+        0.25 * (com_after - com_before) / m->opt.timestep - 0.1 * ctrl_cost - impact_cost + 5.0;
     r.terminated = d->qpos[2] < 1.0 || d->qpos[2] > 2.0;
     observe(obs);
     return r;

@@ -38,7 +38,8 @@ void init_mujoco() {
 namespace {
 
 /// compiles MJCF text through a virtual file system; throws naming the file on failure
-std::unique_ptr<mjModel, ModelDeleter> compile_mjcf(const std::string& fname, const std::string& xml) {
+std::unique_ptr<mjModel, ModelDeleter> compile_mjcf(const std::string& fname,
+                                                    const std::string& xml) {
   auto vfs = std::make_unique<mjVFS>();
   mj_defaultVFS(vfs.get());
   if (mj_makeEmptyFileVFS(vfs.get(), fname.c_str(), static_cast<int>(xml.size())) != 0)
@@ -119,8 +120,8 @@ std::string legacy_cylinder(const std::string& tag) {
     cyl = set_attr(cyl, "size", format_numbers({r}));
   } else {
     if (size.size() < 2)
-      throw std::invalid_argument("legacy_capsule_inertia_xml: capsule needs fromto or a half-length: " +
-                                  tag);
+      throw std::invalid_argument(
+          "legacy_capsule_inertia_xml: capsule needs fromto or a half-length: " + tag);
     cyl = set_attr(cyl, "size", format_numbers({r, size[1] + 0.5 * r}));
   }
   return cyl;

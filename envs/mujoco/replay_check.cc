@@ -57,19 +57,38 @@ bool copy_xy_free(const double* obs, double* qpos, double* qvel, int nq, int nv)
 
 const std::vector<Layout>& layouts() {
   static const std::vector<Layout> table = {
-      {"HalfCheetah-v2", 9, 9,
+      {"HalfCheetah-v2",
+       9,
+       9,
        [](const double* o, double* q, double* v) { return copy_planar(o, q, v, 9, 9, false); },
-       {{"qpos[1:]", 0, 8, true}, {"qvel", 8, 17, true}}, 8, 0.0, 0.1},
-      {"Hopper-v2", 6, 6,
+       {{"qpos[1:]", 0, 8, true}, {"qvel", 8, 17, true}},
+       8,
+       0.0,
+       0.1},
+      {"Hopper-v2",
+       6,
+       6,
        [](const double* o, double* q, double* v) { return copy_planar(o, q, v, 6, 6, true); },
-       {{"qpos[1:]", 0, 5, true}, {"clip(qvel)", 5, 11, true}}, 5, 1.0, 1e-3},
-      {"Walker2d-v2", 9, 9,
+       {{"qpos[1:]", 0, 5, true}, {"clip(qvel)", 5, 11, true}},
+       5,
+       1.0,
+       1e-3},
+      {"Walker2d-v2",
+       9,
+       9,
        [](const double* o, double* q, double* v) { return copy_planar(o, q, v, 9, 9, true); },
-       {{"qpos[1:]", 0, 8, true}, {"clip(qvel)", 8, 17, true}}, 8, 1.0, 1e-3},
-      {"Ant-v2", 15, 14,
+       {{"qpos[1:]", 0, 8, true}, {"clip(qvel)", 8, 17, true}},
+       8,
+       1.0,
+       1e-3},
+      {"Ant-v2",
+       15,
+       14,
        [](const double* o, double* q, double* v) { return copy_xy_free(o, q, v, 15, 14); },
        {{"qpos[2:]", 0, 13, true}, {"qvel", 13, 27, true}, {"clip(cfrc_ext)", 27, 111, false}}},
-      {"Humanoid-v2", 24, 23,
+      {"Humanoid-v2",
+       24,
+       23,
        [](const double* o, double* q, double* v) { return copy_xy_free(o, q, v, 24, 23); },
        {{"qpos[2:]", 0, 22, true},
         {"qvel", 22, 45, true},
@@ -77,7 +96,9 @@ const std::vector<Layout>& layouts() {
         {"cvel", 185, 269, false},
         {"qfrc_actuator", 269, 292, false},
         {"cfrc_ext", 292, 376, false}}},
-      {"Reacher-v2", 4, 4,
+      {"Reacher-v2",
+       4,
+       4,
        [](const double* o, double* q, double* v) {
          q[0] = std::atan2(o[2], o[0]);
          q[1] = std::atan2(o[3], o[1]);
@@ -92,11 +113,21 @@ const std::vector<Layout>& layouts() {
         {"target", 4, 6, true},
         {"qvel[:2]", 6, 8, true},
         {"fingertip-target", 8, 11, false}},
-       -1, 0.0, 0.0, true},
-      {"Swimmer-v2", 5, 5,
+       -1,
+       0.0,
+       0.0,
+       true},
+      {"Swimmer-v2",
+       5,
+       5,
        [](const double* o, double* q, double* v) { return copy_xy_free(o, q, v, 5, 5); },
-       {{"qpos[2:]", 0, 3, true}, {"qvel", 3, 8, true}}, 3, 0.0, 1e-4},
-      {"InvertedPendulum-v2", 2, 2,
+       {{"qpos[2:]", 0, 3, true}, {"qvel", 3, 8, true}},
+       3,
+       0.0,
+       1e-4},
+      {"InvertedPendulum-v2",
+       2,
+       2,
        [](const double* o, double* q, double* v) {
          q[0] = o[0];
          q[1] = o[1];
@@ -107,6 +138,34 @@ const std::vector<Layout>& layouts() {
        {{"qpos", 0, 2, true}, {"qvel", 2, 4, true}}},
   };
   return table;
+}
+
+/// true if rows t and t + k belong to the same episode (no mask 0 in between) and exist
+bool same_episode(const RecordedData& d, int t, int k) {
+  const int lo = std::min(t, t + k), hi = std::max(t, t + k);
+  if (lo < 0 || hi >= d.rows) return false;
+  for (int i = lo; i < hi; ++i)
+    if (d.masks[static_cast<size_t>(i)] == 0.0) return false;
+  return true;
+}
+
+/// how many leading qpos entries (x, then y) the observation leaves out
+int absent_translations(const std::string& id) {
+  if (id == "Ant-v2" || id == "Humanoid-v2" || id == "Swimmer-v2") return 2;
+  if (id == "HalfCheetah-v2" || id == "Hopper-v2" || id == "Walker2d-v2") return 1;
+  return 0;
+}
+
+/// body positions of `d` with the absent translations of its root removed
+void save_stale(const mjModel* m, const mjData* d, int absent, std::vector<double>& xpos,
+                std::vector<double>& xipos) {
+  xpos.assign(d->xpos, d->xpos + 3 * m->nbody);
+  xipos.assign(d->xipos, d->xipos + 3 * m->nbody);
+  for (int b = 1; b < m->nbody; ++b)
+    for (int k = 0; k < absent; ++k) {
+      xpos[static_cast<size_t>(3 * b + k)] -= d->qpos[k];
+      xipos[static_cast<size_t>(3 * b + k)] -= d->qpos[k];
+    }
 }
 
 const Layout& find_layout(const std::string& env_id) {
@@ -138,11 +197,11 @@ void check_shapes(const EnvSpec& spec, const RecordedData& d) {
          " values, expected rows*action_dim = " +
          std::to_string(n * static_cast<size_t>(d.action_dim)));
   if (d.masks.size() != n)
-    fail("masks has " + std::to_string(d.masks.size()) + " values, expected rows = " +
-         std::to_string(n));
+    fail("masks has " + std::to_string(d.masks.size()) +
+         " values, expected rows = " + std::to_string(n));
   if (!d.rewards.empty() && d.rewards.size() != n)
-    fail("rewards has " + std::to_string(d.rewards.size()) + " values, expected rows = " +
-         std::to_string(n) + " (or none)");
+    fail("rewards has " + std::to_string(d.rewards.size()) +
+         " values, expected rows = " + std::to_string(n) + " (or none)");
 }
 
 /// env action from a recorded one
@@ -164,7 +223,8 @@ int to_env_action(const EnvSpec& spec, const double* recorded, bool normalised, 
 
 bool unit_bounds(const EnvSpec& spec) {
   for (int i = 0; i < spec.act_dim; ++i)
-    if (spec.act_low[static_cast<size_t>(i)] != -1.f || spec.act_high[static_cast<size_t>(i)] != 1.f)
+    if (spec.act_low[static_cast<size_t>(i)] != -1.f ||
+        spec.act_high[static_cast<size_t>(i)] != 1.f)
       return false;
   return true;
 }
@@ -198,11 +258,13 @@ ReplayReport run_replay(const Layout& layout, const RecordedData& data, const Re
                         bool normalised, int max_rows) {
   auto env = make_env(layout.id, opts.env);
   auto* mj = dynamic_cast<MujocoEnv*>(env.get());
-  if (!mj) throw std::logic_error(std::string("replay_check: ") + layout.id + " is not a MujocoEnv");
+  if (!mj)
+    throw std::logic_error(std::string("replay_check: ") + layout.id + " is not a MujocoEnv");
   const EnvSpec& spec = env->spec();
   const int ds = spec.obs_dim, da = spec.act_dim;
   std::vector<float> obs_f(static_cast<size_t>(ds)), act(static_cast<size_t>(da));
-  env->reset(obs_f.data(), uint64_t{0});  // allocates the env's buffers; the state is overwritten below
+  // allocates the env's buffers; every replayed row overwrites the state
+  env->reset(obs_f.data(), uint64_t{0});
 
   ReplayReport rep;
   rep.env_id = layout.id;
@@ -214,10 +276,18 @@ ReplayReport run_replay(const Layout& layout, const RecordedData& data, const Re
   const bool has_rewards = !data.rewards.empty();
   RewardCheck reward_replay{"reward_replay", "env reward of the replayed step vs recorded reward"};
   std::vector<double> qpos(static_cast<size_t>(layout.nq)), qvel(static_cast<size_t>(layout.nv));
+  const mjModel* m = mj->model();
+  mjData* md = mj->data();
+  const int absent = absent_translations(layout.id);
+  std::vector<double> stale_xpos, stale_xipos;
+  bool have_stale = false;  // the previous row was replayed and leads to this one
 
   const int n = max_rows >= 0 ? std::min(max_rows, data.rows) : data.rows;
   for (int t = 0; t < n; ++t) {
-    if (t + 1 >= data.rows || data.masks[static_cast<size_t>(t)] == 0.0) {
+    const bool had_stale = have_stale;
+    have_stale = false;
+    const int ta = t + opts.action_offset;  // row of the action and reward
+    if (!same_episode(data, t, 1) || !same_episode(data, t, opts.action_offset)) {
       ++rep.skipped_episode_end;
       continue;
     }
@@ -228,13 +298,21 @@ ReplayReport run_replay(const Layout& layout, const RecordedData& data, const Re
       continue;
     }
     mj->set_state(qpos.data(), qvel.data());
-    rep.frac_actions_out_of_bounds += to_env_action(
-        spec, data.actions.data() + static_cast<size_t>(t) * da, normalised, opts.clip_actions,
-        act.data());
+    if (opts.stale_derived && had_stale) {
+      std::copy(stale_xpos.begin(), stale_xpos.end(), md->xpos);
+      std::copy(stale_xipos.begin(), stale_xipos.end(), md->xipos);
+    }
+    rep.frac_actions_out_of_bounds +=
+        to_env_action(spec, data.actions.data() + static_cast<size_t>(ta) * da, normalised,
+                      opts.clip_actions, act.data());
     const StepResult r = env->step(act.data(), obs_f.data());
     if (r.unstable) {
       ++rep.skipped_unstable;
       continue;
+    }
+    if (opts.stale_derived) {
+      save_stale(m, md, absent, stale_xpos, stale_xipos);
+      have_stale = true;
     }
     const std::vector<double>& replayed = env->last_obs();
     for (int i = 0; i < ds; ++i) {
@@ -245,7 +323,7 @@ ReplayReport run_replay(const Layout& layout, const RecordedData& data, const Re
       s.mean_abs_change += std::fabs(obs_next[i] - obs_t[i]);
     }
     if (has_rewards) {
-      const double rec = data.rewards[static_cast<size_t>(t)];
+      const double rec = data.rewards[static_cast<size_t>(ta)];
       const double err = std::fabs(r.reward - rec);
       ++reward_replay.count;
       reward_replay.mean_abs_err += err;
@@ -285,13 +363,15 @@ ReplayReport run_replay(const Layout& layout, const RecordedData& data, const Re
   if (layout.reacher_identity) {
     RewardCheck c{"reacher_identity", "-|obs_t[8:11]| - |a_t|^2 vs recorded reward (exact)"};
     for (int t = 0; t < n; ++t) {
+      const int ta = t + opts.action_offset;
+      if (!same_episode(data, t, opts.action_offset)) continue;
       const double* o = data.states.data() + static_cast<size_t>(t) * ds;
-      to_env_action(spec, data.actions.data() + static_cast<size_t>(t) * da, normalised,
+      to_env_action(spec, data.actions.data() + static_cast<size_t>(ta) * da, normalised,
                     opts.clip_actions, act.data());
       double ctrl = 0.0;
       for (int i = 0; i < da; ++i) ctrl += static_cast<double>(act[i]) * act[i];
       const double pred = -std::sqrt(o[8] * o[8] + o[9] * o[9] + o[10] * o[10]) - ctrl;
-      const double rec = data.rewards[static_cast<size_t>(t)];
+      const double rec = data.rewards[static_cast<size_t>(ta)];
       const double err = std::fabs(pred - rec);
       ++c.count;
       c.mean_abs_err += err;
@@ -308,8 +388,9 @@ ReplayReport run_replay(const Layout& layout, const RecordedData& data, const Re
   // planar runners: per episode, sum of recorded forward rewards * dt (= displacement) vs the
   // trapezoid integral of the observed x velocity (x itself is not observed)
   if (layout.vx_index >= 0) {
-    RewardCheck c{"forward_sum",
-                  "per episode: sum(forward reward)*dt vs trapezoid integral of obs x-velocity [m]"};
+    RewardCheck c{
+        "forward_sum",
+        "per episode: sum(forward reward)*dt vs trapezoid integral of obs x-velocity [m]"};
     double rec_sum = 0.0, est_sum = 0.0;
     int steps = 0;
     auto close_episode = [&]() {
@@ -324,15 +405,18 @@ ReplayReport run_replay(const Layout& layout, const RecordedData& data, const Re
       steps = 0;
     };
     for (int t = 0; t < n; ++t) {
-      if (t + 1 >= data.rows || data.masks[static_cast<size_t>(t)] == 0.0) {
+      if (!same_episode(data, t, 1)) {
         close_episode();
         continue;
       }
-      to_env_action(spec, data.actions.data() + static_cast<size_t>(t) * da, normalised,
+      const int ta = t + opts.action_offset;
+      if (!same_episode(data, t, opts.action_offset)) continue;
+      to_env_action(spec, data.actions.data() + static_cast<size_t>(ta) * da, normalised,
                     opts.clip_actions, act.data());
       double ctrl = 0.0;
       for (int i = 0; i < da; ++i) ctrl += static_cast<double>(act[i]) * act[i];
-      const double fwd = data.rewards[static_cast<size_t>(t)] - layout.alive + layout.ctrl_weight * ctrl;
+      const double fwd =
+          data.rewards[static_cast<size_t>(ta)] - layout.alive + layout.ctrl_weight * ctrl;
       const double v0 = data.states[static_cast<size_t>(t) * ds + layout.vx_index];
       const double v1 = data.states[static_cast<size_t>(t + 1) * ds + layout.vx_index];
       rec_sum += fwd * spec.dt;
@@ -386,8 +470,8 @@ std::string format_replay_report(const ReplayReport& rep, bool per_dim) {
   std::ostringstream os;
   char line[256];
   os << rep.env_id << ": " << rep.compared << " transitions replayed of " << rep.rows
-     << " rows (skipped: " << rep.skipped_episode_end << " episode ends, "
-     << rep.skipped_unseedable << " unseedable, " << rep.skipped_unstable << " unstable)\n";
+     << " rows (skipped: " << rep.skipped_episode_end << " episode ends, " << rep.skipped_unseedable
+     << " unseedable, " << rep.skipped_unstable << " unstable)\n";
   os << "  actions: " << (rep.actions_normalised ? "normalised [-1,1] -> env bounds" : "raw")
      << (rep.actions_clipped ? ", clipped to the bounds" : ", unclipped");
   std::snprintf(line, sizeof(line), " (%.1f%% of entries outside the bounds)",
@@ -404,8 +488,8 @@ std::string format_replay_report(const ReplayReport& rep, bool per_dim) {
                 "mean|err|", "max|err|", "mean|d1|", "err/d1");
   os << line;
   auto row = [&](const std::string& name, int dims, const ErrorStats& s) {
-    std::snprintf(line, sizeof(line), "  %-18s %5d %12.4g %12.4g %12.4g %8.4f\n", name.c_str(), dims,
-                  s.mean_abs_err, s.max_abs_err, s.mean_abs_change, s.relative());
+    std::snprintf(line, sizeof(line), "  %-18s %5d %12.4g %12.4g %12.4g %8.4f\n", name.c_str(),
+                  dims, s.mean_abs_err, s.max_abs_err, s.mean_abs_change, s.relative());
     os << line;
   };
   int state_dims = 0;
@@ -416,15 +500,16 @@ std::string format_replay_report(const ReplayReport& rep, bool per_dim) {
   row("= state part", state_dims, rep.state);
   os << "  (* not part of the state; d1 = one-step change |obs_{t+1} - obs_t|)\n";
   for (const auto& c : rep.rewards) {
-    std::snprintf(line, sizeof(line), "  %-16s n=%-6d mean|err| %.4g  max|err| %.4g  mean|value| %.4g\n",
+    std::snprintf(line, sizeof(line),
+                  "  %-16s n=%-6d mean|err| %.4g  max|err| %.4g  mean|value| %.4g\n",
                   c.name.c_str(), c.count, c.mean_abs_err, c.max_abs_err, c.mean_abs_value);
     os << line << "      " << c.description << "\n";
   }
   if (per_dim) {
     for (size_t i = 0; i < rep.dims.size(); ++i) {
       const auto& s = rep.dims[i];
-      std::snprintf(line, sizeof(line), "  dim %3zu %12.4g %12.4g %12.4g %8.4f\n", i, s.mean_abs_err,
-                    s.max_abs_err, s.mean_abs_change, s.relative());
+      std::snprintf(line, sizeof(line), "  dim %3zu %12.4g %12.4g %12.4g %8.4f\n", i,
+                    s.mean_abs_err, s.max_abs_err, s.mean_abs_change, s.relative());
       os << line;
     }
   }

@@ -1,12 +1,12 @@
 // ValueNet, TwinQ and the flat-parameter / target-update helpers
-#include <vector>
-
 #include <ATen/Context.h>
 #include <ATen/Functions.h>
 #include <ATen/Parallel.h>
 #include <ATen/TensorOperators.h>
 #include <c10/core/GradMode.h>
 #include <gtest/gtest.h>
+
+#include <vector>
 
 #include "nets/module_utils.h"
 #include "nets/twin_q.h"
@@ -42,6 +42,12 @@ TEST_F(CriticsTest, TwinQIndependentHeads) {
   EXPECT_TRUE(at::equal(q->q1(s, a), out.q1));
   EXPECT_EQ(q->q1_net()->in_dim(), 7);
   EXPECT_EQ(q->parameters().size(), 12u);
+  at::Tensor a2 = at::randn({16, 2});
+  auto shared = q->forward_shared_obs(s, a2);
+  auto full = q->forward(at::cat({s, s}), a2);
+  EXPECT_TRUE(at::allclose(shared.q1, full.q1, 1e-5, 1e-6));
+  EXPECT_TRUE(at::allclose(shared.q2, full.q2, 1e-5, 1e-6));
+  EXPECT_TRUE(at::allclose(q->q1_shared_obs(s, a2), full.q1, 1e-5, 1e-6));
 }
 
 TEST_F(CriticsTest, FlatParametersRoundTrip) {

@@ -1,17 +1,17 @@
 #include "nets/gaussian_policy.h"
 
-#include <cmath>
-#include <string>
-#include <vector>
-
+#include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Context.h>
 #include <ATen/Functions.h>
 #include <ATen/Parallel.h>
 #include <ATen/TensorOperators.h>
 #include <ATen/core/Generator.h>
-#include <ATen/CPUGeneratorImpl.h>
 #include <c10/core/GradMode.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
 
 #include "nets/gaussian.h"
 #include "vild/error.h"

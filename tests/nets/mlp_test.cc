@@ -1,13 +1,13 @@
 #include "nets/mlp.h"
 
-#include <string>
-#include <vector>
-
 #include <ATen/Context.h>
 #include <ATen/Functions.h>
 #include <ATen/Parallel.h>
 #include <ATen/TensorOperators.h>
 #include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
 
 #include "vild/error.h"
 
@@ -26,7 +26,8 @@ class MlpTest : public ::testing::Test {
 
 TEST_F(MlpTest, OutputShapesOverAGrid) {
   for (int64_t in : {1, 3, 17}) {
-    for (auto hidden : {std::vector<int64_t>{}, std::vector<int64_t>{5}, std::vector<int64_t>{4, 6}}) {
+    for (auto hidden :
+         {std::vector<int64_t>{}, std::vector<int64_t>{5}, std::vector<int64_t>{4, 6}}) {
       for (int64_t out : {0, 1, 6}) {
         Mlp m(in, hidden, Activation::kTanh, out);
         const int64_t expect = out > 0 ? out : (hidden.empty() ? in : hidden.back());
@@ -73,6 +74,32 @@ TEST_F(MlpTest, ActivationsAndParsing) {
   EXPECT_EQ(to_string(Activation::kRelu), "relu");
   EXPECT_THROW(parse_activation("sigmoid"), vild::Error);
   EXPECT_THROW(Mlp(0, std::vector<int64_t>{4}, Activation::kTanh), vild::Error);
+}
+
+// ---- fast paths ----
+
+TEST_F(MlpTest, FastTanhMatchesTanhAndItsGradient) {
+  at::Tensor x = at::linspace(-12, 12, 100001);
+  EXPECT_LT((fast_tanh(x) - at::tanh(x)).abs().max().item<float>(), 1e-6f);
+  at::Tensor a = at::randn({7, 5}).requires_grad_(true);
+  at::Tensor b = a.detach().clone().requires_grad_(true);
+  (fast_tanh(a) * at::arange(35).view({7, 5})).sum().backward();
+  (at::tanh(b) * at::arange(35).view({7, 5})).sum().backward();
+  EXPECT_TRUE(at::allclose(a.grad(), b.grad(), 1e-5, 1e-6));
+  // other dtypes fall back to at::tanh
+  at::Tensor d = at::randn({4}, at::kDouble);
+  EXPECT_TRUE(at::equal(fast_tanh(d), at::tanh(d)));
+}
+
+TEST_F(MlpTest, ForwardSharedEqualsForwardOnRepeatedRows) {
+  for (auto hidden : {std::vector<int64_t>{8, 6}, std::vector<int64_t>{}}) {
+    Mlp m(5, hidden, Activation::kRelu, 1);
+    at::Tensor s = at::randn({4, 3}), r = at::randn({8, 2});
+    at::Tensor full = m->forward(at::cat({at::cat({s, s}), r}, 1));
+    EXPECT_TRUE(at::allclose(m->forward_shared(s, r), full, 1e-5, 1e-6));
+  }
+  Mlp m(5, std::vector<int64_t>{4}, Activation::kTanh, 1);
+  EXPECT_THROW(m->forward_shared(at::randn({4, 3}), at::randn({6, 2})), vild::Error);
 }
 
 }  // namespace

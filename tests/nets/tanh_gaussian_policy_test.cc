@@ -1,15 +1,15 @@
 #include "nets/tanh_gaussian_policy.h"
 
-#include <cmath>
-#include <string>
-#include <vector>
-
 #include <ATen/Context.h>
 #include <ATen/Functions.h>
 #include <ATen/Parallel.h>
 #include <ATen/TensorOperators.h>
 #include <c10/core/GradMode.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
 
 #include "nets/gaussian.h"
 
@@ -69,7 +69,8 @@ TEST_F(TanhGaussianPolicyTest, SquashedDensityIntegratesToOne) {
   at::Tensor obs = at::ones({1, 2}).expand({n, 2});
   at::Tensor dens = at::exp(p->log_prob(obs, a).to(at::kDouble));
   const double h = (2 - 2e-6) / (n - 1);
-  const double integral = (dens.sum().item<double>() - 0.5 * (dens[0] + dens[n - 1]).item<double>()) * h;
+  const double integral =
+      (dens.sum().item<double>() - 0.5 * (dens[0] + dens[n - 1]).item<double>()) * h;
   EXPECT_NEAR(integral, 1.0, 2e-3);
 }
 

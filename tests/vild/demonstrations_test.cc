@@ -2,6 +2,8 @@
 // ids, validation errors, summaries, and the authors' files under ../shared (skipped when absent).
 #include "vild/demonstrations.h"
 
+#include <gtest/gtest.h>
+#include <hdf5.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -12,9 +14,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <hdf5.h>
 
 #include "envs/env.h"
 #include "vild/error.h"
@@ -102,15 +101,14 @@ void write_raw(const std::string& path, const RawFile& r) {
   put("expert_states", r.states_dims, H5T_IEEE_F64LE, r.states.data());
   put("expert_actions", r.actions_dims, H5T_IEEE_F64LE, r.actions.data());
   put("expert_masks", {static_cast<hsize_t>(r.masks.size())}, H5T_STD_I32LE, r.masks.data());
-  put("expert_rewards", {static_cast<hsize_t>(r.rewards.size())}, H5T_IEEE_F64LE,
-      r.rewards.data());
+  put("expert_rewards", {static_cast<hsize_t>(r.rewards.size())}, H5T_IEEE_F64LE, r.rewards.data());
   // h5py-style fixed-length bytes scalar
   hid_t str = H5Tcopy(H5T_C_S1);
   H5Tset_size(str, r.source_path.size());
   H5Tset_strpad(str, H5T_STR_NULLPAD);
   hid_t scalar = H5Screate(H5S_SCALAR);
-  hid_t ds = H5Dcreate2(file, "expert_source_path", str, scalar, H5P_DEFAULT, H5P_DEFAULT,
-                        H5P_DEFAULT);
+  hid_t ds =
+      H5Dcreate2(file, "expert_source_path", str, scalar, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   H5Dwrite(ds, str, H5S_ALL, H5S_ALL, H5P_DEFAULT, r.source_path.data());
   H5Dclose(ds);
   H5Sclose(scalar);
@@ -135,7 +133,8 @@ std::string expect_error(F&& stmt, const std::vector<std::string>& parts) {
     stmt();
   } catch (const Error& e) {
     std::string msg = e.what();
-    for (const auto& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << msg << "\n  missing: " << p;
+    for (const auto& p : parts)
+      EXPECT_NE(msg.find(p), std::string::npos) << msg << "\n  missing: " << p;
     EXPECT_EQ(msg.find('\n'), std::string::npos) << "message is not one line: " << msg;
     return msg;
   } catch (const std::exception& e) {
@@ -243,6 +242,45 @@ TEST_F(DemoTest, DemoAuthorsLayoutRead) {
   EXPECT_EQ(f.provenance.vild_version, "");
 }
 
+TEST_F(DemoTest, DemoReadsH5pyStyleAttributes) {
+  // h5py writes str attributes as variable-length UTF-8 and Python ints as int64
+  write_raw(path("Toy-v0_TRAJ-N3_normal0.10.h5"), raw_from(make_data({3})));
+  hid_t file = H5Fopen(path("Toy-v0_TRAJ-N3_normal0.10.h5").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  hid_t str = H5Tcopy(H5T_C_S1);
+  H5Tset_size(str, H5T_VARIABLE);
+  H5Tset_cset(str, H5T_CSET_UTF8);
+  hid_t scalar = H5Screate(H5S_SCALAR);
+  auto put_str = [&](const char* name, const char* value) {
+    hid_t a = H5Acreate2(file, name, str, scalar, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, str, &value);
+    H5Aclose(a);
+  };
+  put_str("env_id", "Toy-v0");
+  put_str("noise_model", "SDNTN");  // overrides the file name
+  put_str("state_convention", "s_t+1");
+  const double level = 0.33;
+  hid_t a = H5Acreate2(file, "noise_level", H5T_IEEE_F32LE, scalar, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, H5T_NATIVE_DOUBLE, &level);
+  H5Aclose(a);
+  const int32_t seed = 7;
+  a = H5Acreate2(file, "seed", H5T_STD_I32LE, scalar, H5P_DEFAULT, H5P_DEFAULT);
+  H5Awrite(a, H5T_NATIVE_INT32, &seed);
+  H5Aclose(a);
+  H5Sclose(scalar);
+  H5Tclose(str);
+  H5Fclose(file);
+
+  const DemoFile f = read_demo_file(path("Toy-v0_TRAJ-N3_normal0.10.h5"));
+  EXPECT_TRUE(f.has_vild_attributes);
+  EXPECT_EQ(f.provenance.env_id, "Toy-v0");
+  EXPECT_EQ(f.provenance.noise_model, "SDNTN");
+  EXPECT_NEAR(f.provenance.noise_level, 0.33, 1e-6);
+  EXPECT_EQ(f.provenance.seed, 7);
+  EXPECT_EQ(f.provenance.state_convention, "s_t+1");
+  EXPECT_EQ(f.provenance.expert, "");
+}
+
 TEST(DemoFileNameTest, DemoParsesAuthorsPattern) {
   DemoFileName n;
   ASSERT_TRUE(parse_demo_file_name("/x/y/HalfCheetah-v2_TRAJ-N1000_normal0.01.h5", &n));
@@ -319,23 +357,23 @@ TEST_F(DemoTest, DemoDirectoryAndGlobInputs) {
   EXPECT_EQ(Demonstrations::load({path("sub/Toy-v0_TRAJ-N3_normal0.0?.h5")}).num_demonstrators(),
             2);
   // a file, a pattern and a directory that overlap: each file once
-  const auto files = expand_demo_inputs(
-      {path("sub/Toy-v0_TRAJ-N3_normal0.01.h5"), path("sub/*.h5"), path("sub"),
-       path("sub/nested/Toy-v0_TRAJ-N3_normal0.90.h5")});
+  const auto files =
+      expand_demo_inputs({path("sub/Toy-v0_TRAJ-N3_normal0.01.h5"), path("sub/*.h5"), path("sub"),
+                          path("sub/nested/Toy-v0_TRAJ-N3_normal0.90.h5")});
   EXPECT_EQ(files.size(), 5u);
   EXPECT_EQ(files.front(), path("sub/Toy-v0_TRAJ-N3_normal0.01.h5"));
 
   expect_error([&] { Demonstrations::load({path("sub/*_heuristic*.h5")}); },
                {"_heuristic", "matches no files"});
-  expect_error([&] { Demonstrations::load({path("missing.h5")}); },
-               {"missing.h5", "no such file"});
+  expect_error([&] { Demonstrations::load({path("missing.h5")}); }, {"missing.h5", "no such file"});
   fs::create_directories(dir_ / "empty");
   expect_error([&] { Demonstrations::load({path("empty")}); }, {"empty", "no *.h5 files"});
   expect_error([&] { Demonstrations::load({}); }, {"no demonstration inputs"});
 }
 
 TEST_F(DemoTest, DemoIdsPerFileAndPerEpisode) {
-  write_demo_file(path("Toy-v0_TRAJ-N1_normal0.01.h5"), make_data({2, 3, 1}), make_provenance(0.01));
+  write_demo_file(path("Toy-v0_TRAJ-N1_normal0.01.h5"), make_data({2, 3, 1}),
+                  make_provenance(0.01));
   write_demo_file(path("Toy-v0_TRAJ-N1_normal0.50.h5"), make_data({4, 2}), make_provenance(0.5));
 
   const Demonstrations per_file = Demonstrations::load({dir_.string()});
@@ -399,8 +437,8 @@ TEST_F(DemoTest, DemoErrorTruncatedFile) {
   expect_error([&] { read_demo_file(path("text.h5")); }, {"text.h5", "not an HDF5 file"});
 }
 
-TEST_F(DemoTest, DemoErrorTruncatedDataset) {
-  // the superblock survives but the data of the last dataset is cut off
+TEST_F(DemoTest, DemoErrorTruncatedTail) {
+  // only the last 2000 bytes (raw data of the last dataset) are cut off
   RawFile r = raw_from(make_data({500, 500}, 17, 6));
   write_raw(path("t.h5"), r);
   const auto size = fs::file_size(path("t.h5"));
@@ -435,8 +473,9 @@ TEST_F(DemoTest, DemoErrorMissingKey) {
   RawFile r = raw_from(make_data({3}));
   r.skip_key = "expert_actions";
   write_raw(path("m.h5"), r);
-  const std::string msg = expect_error([&] { read_demo_file(path("m.h5")); },
-                                       {"m.h5", "missing dataset 'expert_actions'", "expert_states"});
+  const std::string msg =
+      expect_error([&] { read_demo_file(path("m.h5")); },
+                   {"m.h5", "missing dataset 'expert_actions'", "expert_states"});
   std::printf("missing key error: %s\n", msg.c_str());
 }
 
@@ -446,10 +485,9 @@ TEST_F(DemoTest, DemoErrorWrongDims) {
   spec.id = "HalfCheetah-v2";
   spec.obs_dim = 17;
   spec.act_dim = 6;
-  const std::string msg = expect_error(
-      [&] { Demonstrations::load({dir_.string()}, spec); },
-      {"HalfCheetah-v2_TRAJ-N3_normal0.10.h5", "expert_states", "5 columns", "obs_dim",
-       "HalfCheetah-v2", "17"});
+  const std::string msg = expect_error([&] { Demonstrations::load({dir_.string()}, spec); },
+                                       {"HalfCheetah-v2_TRAJ-N3_normal0.10.h5", "expert_states",
+                                        "5 columns", "obs_dim", "HalfCheetah-v2", "17"});
   std::printf("wrong dims error: %s\n", msg.c_str());
   DemoLoadOptions opts;
   opts.obs_dim = 5;
@@ -498,7 +536,8 @@ TEST_F(DemoTest, DemoErrorNonFiniteAndMasks) {
   r = raw_from(make_data({3, 2}));
   r.masks[1] = 2;
   write_raw(path("mask.h5"), r);
-  expect_error([&] { read_demo_file(path("mask.h5")); }, {"mask.h5", "expert_masks[1] is 2", "0 or 1"});
+  expect_error([&] { read_demo_file(path("mask.h5")); },
+               {"mask.h5", "expert_masks[1] is 2", "0 or 1"});
 
   r = raw_from(make_data({3, 2}));
   r.masks.back() = 1;
@@ -522,8 +561,11 @@ TEST_F(DemoTest, DemoErrorEnvMismatch) {
   DemoProvenance other = make_provenance(0.2);
   other.env_id = "Other-v1";
   write_demo_file(path("b.h5"), make_data({3}), other);
-  expect_error([&] { Demonstrations::load({path("a.h5"), path("b.h5")}); },
-               {"b.h5", "Other-v1", "Toy-v0", "same env"});
+  expect_error(
+      [&] {
+        Demonstrations::load({path("a.h5"), path("b.h5")});
+      },
+      {"b.h5", "Other-v1", "Toy-v0", "same env"});
   DemoLoadOptions opts;
   opts.env_id = "Toy-v0";
   expect_error([&] { Demonstrations::load({path("b.h5")}, opts); },
@@ -534,8 +576,10 @@ TEST_F(DemoTest, DemoErrorEnvMismatch) {
 
 TEST_F(DemoTest, DemoLunarLanderStateConvention) {
   // authors' LunarLander files carry no attributes: inferred s_t+1
-  write_raw(path("LunarLanderContinuous-v2_TRAJ-N5_heuristic0.10.h5"), raw_from(make_data({3}, 8, 2)));
-  const Demonstrations ll = Demonstrations::load({path("LunarLanderContinuous-v2_TRAJ-N5_heuristic0.10.h5")});
+  write_raw(path("LunarLanderContinuous-v2_TRAJ-N5_heuristic0.10.h5"),
+            raw_from(make_data({3}, 8, 2)));
+  const Demonstrations ll =
+      Demonstrations::load({path("LunarLanderContinuous-v2_TRAJ-N5_heuristic0.10.h5")});
   EXPECT_EQ(ll.state_convention(), "s_t+1");
   EXPECT_EQ(ll.demonstrator(0).provenance.state_convention, "s_t+1");
   // an unnamed file loaded for LunarLander: inferred from the env
@@ -552,8 +596,11 @@ TEST_F(DemoTest, DemoLunarLanderStateConvention) {
   write_demo_file(path("ours.h5"), make_data({3}, 8, 2), p);
   EXPECT_EQ(Demonstrations::load({path("ours.h5")}, spec).state_convention(), "s_t");
   // and the two cannot be mixed
-  expect_error([&] { Demonstrations::load({path("ours.h5"), path("plain.h5")}, spec); },
-               {"s_t+1", "s_t", "cannot be mixed"});
+  expect_error(
+      [&] {
+        Demonstrations::load({path("ours.h5"), path("plain.h5")}, spec);
+      },
+      {"s_t+1", "s_t", "cannot be mixed"});
 }
 
 TEST_F(DemoTest, DemoSummary) {
@@ -679,8 +726,7 @@ TEST(DemoAuthorsFilesTest, DemoHalfCheetahNormalMeanReturns) {
   const std::vector<double> rounded = {4312, 3979, 4020, 1853, 1090, 568, 268, -46, -399, -178};
   const std::vector<double> precise = {4311.5, 3978.9, 4019.6, 1853.1, 1090.1,
                                        567.9,  267.7,  -45.8,  -399.3, -177.5};
-  const std::vector<double> expected_levels = {0.01, 0.05, 0.1, 0.25, 0.4,
-                                               0.6,  0.7,  0.8, 0.9,  1.0};
+  const std::vector<double> expected_levels = {0.01, 0.05, 0.1, 0.25, 0.4, 0.6, 0.7, 0.8, 0.9, 1.0};
   ASSERT_EQ(r.size(), 10u);
   for (size_t i = 0; i < r.size(); ++i) {
     EXPECT_NEAR(levels[i], expected_levels[i], 1e-12);

@@ -1,3 +1,6 @@
+#include <unistd.h>
+
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 

@@ -1,12 +1,13 @@
 #include "vild/tensor_bridge.h"
 
-#include <vector>
-
 #include <ATen/Functions.h>
 #include <ATen/TensorOperators.h>
 #include <gtest/gtest.h>
 
+#include <vector>
+
 #include "vild/error.h"
+#include "vild/malloc_tuning.h"
 
 namespace vild {
 namespace {
@@ -34,6 +35,14 @@ TEST(TensorBridgeTest, CopyToHandlesStridesAndDtypes) {
   EXPECT_EQ(out, (std::vector<float>{0, 2, 4, 6, 8, 10}));
   EXPECT_THROW(copy_to(t, out.data(), 5), vild::Error);
   EXPECT_EQ(to_vector(t), (std::vector<float>{0, 1, 2, 3, 4, 5}));
+}
+
+TEST(MallocTuningTest, AppliesOnGlibc) {
+#if defined(__GLIBC__)
+  EXPECT_TRUE(tune_malloc_for_tensors());
+#else
+  EXPECT_FALSE(tune_malloc_for_tensors());
+#endif
 }
 
 }  // namespace

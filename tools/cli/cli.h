@@ -16,6 +16,14 @@ int run(int argc, char** argv);
 // subcommand registration (each defined in its cmd_*.cc)
 void add_envs_command(CLI::App& app);
 void add_rollout_command(CLI::App& app);
+void add_data_command(CLI::App& app);
+void add_check_env_command(CLI::App& app);
+void add_bench_command(CLI::App& app);
+void add_train_command(CLI::App& app);
+void add_eval_command(CLI::App& app);
+void add_collect_command(CLI::App& app);
+/// `vild bench rl` (tools/cli/bench_rl.cc)
+void add_bench_rl_command(CLI::App& bench);
 
 /// the known env ids as "A, B, C"
 std::string known_env_ids();

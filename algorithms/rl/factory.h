@@ -1,0 +1,27 @@
+// algorithms/rl/factory.h: make a trainer by name
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "algorithms/rl/ppo.h"
+#include "algorithms/rl/sac.h"
+#include "algorithms/rl/trpo.h"
+#include "vild/rl_trainer.h"
+
+namespace vild::algo {
+
+/// the configs of every trainer (each keeps the reference's defaults)
+struct RlConfigs {
+  TrpoConfig trpo;
+  PpoConfig ppo;
+  SacConfig sac;
+};
+
+/// "trpo", "ppo" or "sac"; throws naming the accepted values otherwise. `seed` and
+/// `bootstrap_truncated` override the config's.
+std::unique_ptr<RlTrainer> make_rl_trainer(const std::string& algo, int obs_dim, int act_dim,
+                                           RlConfigs configs, uint64_t seed,
+                                           bool bootstrap_truncated);
+
+}  // namespace vild::algo

@@ -1,0 +1,138 @@
+#include "algorithms/rl/rl_util.h"
+
+#include <ATen/Functions.h>
+#include <ATen/TensorOperators.h>
+#include <ATen/ops/relu.h>
+#include <c10/core/GradMode.h>
+#include <torch/nn/modules/linear.h>
+#include <torch/optim/optimizer.h>
+#include <torch/serialize/input-archive.h>
+#include <torch/serialize/output-archive.h>
+
+#include "vild/error.h"
+
+namespace vild::algo {
+
+namespace {
+
+// one regression step of V on (x, target) with a hand-written backward pass: the value net is
+// an Mlp (hidden layers + a 1-wide head), so the gradient is a few matmuls
+double value_step_analytic(const nets::MlpImpl& mlp, torch::optim::Optimizer& optim,
+                           const at::Tensor& x, const at::Tensor& target) {
+  c10::NoGradGuard no_grad;
+  const auto& layers = mlp.hidden_layers();
+  const torch::nn::Linear& head = mlp.head();
+  std::vector<at::Tensor> inputs, dact;
+  at::Tensor h = x;
+  for (const auto& l : layers) {
+    inputs.push_back(h);
+    at::Tensor z = at::addmm(l->bias, h, l->weight.t());
+    if (mlp.activation() == nets::Activation::kTanh) {
+      h = nets::fast_tanh(z);
+      dact.push_back(1.0 - h.square());
+    } else {
+      h = at::relu(z);
+      dact.push_back((z > 0).to(z.scalar_type()));
+    }
+  }
+  at::Tensor diff = at::addmm(head->bias, h, head->weight.t()).squeeze(1) - target;
+  const double loss = diff.square().mean().item<double>();
+  // d mean(diff^2) / d v = 2 diff / B
+  at::Tensor g = diff.mul(2.0 / static_cast<double>(x.size(0))).unsqueeze(1);
+  auto write = [](const at::Tensor& param, const at::Tensor& grad_value) {
+    at::Tensor& gr = param.mutable_grad();
+    if (!gr.defined()) {
+      gr = grad_value.contiguous();
+    } else {
+      gr.copy_(grad_value);
+    }
+  };
+  write(head->weight, at::mm(g.t(), h));
+  write(head->bias, g.sum(0));
+  at::Tensor gh = at::mm(g, head->weight);
+  for (size_t k = layers.size(); k-- > 0;) {
+    at::Tensor gz = gh.mul_(dact[k]);
+    write(layers[k]->weight, at::mm(gz.t(), inputs[k]));
+    write(layers[k]->bias, gz.sum(0));
+    if (k > 0) gh = at::mm(gz, layers[k]->weight);
+  }
+  optim.step();
+  return loss;
+}
+
+}  // namespace
+
+at::Tensor check_rewards(const at::Tensor& rewards, int64_t n, const std::string& who) {
+  VILD_CHECK(rewards.defined() && rewards.numel() == n, who, ": the reward function returned ",
+             rewards.defined() ? c10::str(rewards.sizes()) : std::string("an undefined tensor"),
+             " for a batch of ", n, " rows (return one reward per row, shape [", n, "])");
+  return rewards.detach().reshape({n}).to(at::kFloat);
+}
+
+GaeResult on_policy_advantages(nets::ValueNetImpl& value, const TransitionBatch& batch,
+                               const at::Tensor& rewards, double gamma, double lambda,
+                               bool bootstrap_truncated) {
+  c10::NoGradGuard no_grad;
+  const int64_t n = batch.size();
+  at::Tensor r = check_rewards(rewards, n, "on-policy update");
+  at::Tensor v, nv;
+  if (bootstrap_truncated) {
+    // one forward over [obs; next_obs]
+    at::Tensor both = value.forward(at::cat({batch.obs, batch.next_obs}, 0));
+    v = both.narrow(0, 0, n);
+    nv = both.narrow(0, n, n);
+  } else {
+    v = value.forward(batch.obs);
+  }
+  GaeOptions opt;
+  opt.gamma = gamma;
+  opt.lambda = lambda;
+  opt.bootstrap = bootstrap_truncated;
+  return compute_gae(r, v, nv, batch.terminated, batch.truncated, opt);
+}
+
+void optimizer_step(torch::optim::Optimizer& optim, const at::Tensor& loss) {
+  optim.zero_grad();
+  loss.backward();
+  optim.step();
+}
+
+double fit_value(nets::ValueNetImpl& value, torch::optim::Optimizer& optim, const at::Tensor& obs,
+                 const at::Tensor& returns, int epochs, int64_t minibatch, at::Generator& gen,
+                 bool analytic) {
+  const int64_t n = obs.size(0);
+  const at::Tensor target = returns.detach();
+  double last = 0.0;
+  for (int e = 0; e < epochs; ++e) {
+    at::Tensor perm = at::randperm(n, gen, at::TensorOptions().dtype(at::kLong));
+    double sum = 0.0;
+    int64_t count = 0;
+    for (int64_t start = 0; start < n; start += minibatch) {
+      const int64_t len = std::min(minibatch, n - start);
+      at::Tensor idx = perm.narrow(0, start, len);
+      at::Tensor x = obs.index_select(0, idx), y = target.index_select(0, idx);
+      if (analytic) {
+        sum += value_step_analytic(*value.mlp(), optim, x, y);
+      } else {
+        at::Tensor loss = (value.forward(x) - y).square().mean();
+        optimizer_step(optim, loss);
+        sum += loss.item<double>();
+      }
+      ++count;
+    }
+    last = count > 0 ? sum / static_cast<double>(count) : 0.0;
+  }
+  return last;
+}
+
+void write_scalar(torch::serialize::OutputArchive& archive, const std::string& key, double value) {
+  archive.write(key, at::full({1}, value, at::kDouble));
+}
+
+double read_scalar(torch::serialize::InputArchive& archive, const std::string& key) {
+  at::Tensor t;
+  archive.read(key, t);
+  return t.item<double>();
+}
+
+}  // namespace vild::algo

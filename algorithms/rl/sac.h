@@ -1,0 +1,113 @@
+// algorithms/rl/sac.h: SAC as in the reference (spec §3.4, and the deviations listed in §10.6):
+// twin Q + target critic, a soft-updated *target actor* for the next actions, actor loss on Q1
+// only, antithetic noise doubling the critic/actor batches, a 0.001 mean/log-std penalty and a
+// learned temperature (log alpha starts at 0, target entropy -d_a).
+#pragma once
+
+#include <ATen/core/Generator.h>
+#include <ATen/core/Tensor.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "nets/tanh_gaussian_policy.h"
+#include "nets/twin_q.h"
+#include "vild/rl_trainer.h"
+
+namespace torch::optim {
+class Adam;
+}  // namespace torch::optim
+
+namespace vild::algo {
+
+struct SacConfig {
+  std::vector<int64_t> hidden = {100, 100};
+  nets::Activation activation = nets::Activation::kRelu;  // spec §0.1: SAC -> relu
+  double gamma = 0.99;
+  double tau = 0.005;        // tau_soft: target <- (1 - tau) target + tau online
+  int64_t batch_size = 256;  // rows sampled per update (2x with antithetic noise)
+  double actor_lr = 3e-4;
+  double critic_lr = 3e-4;
+  double alpha_lr = 3e-4;
+  double log_alpha_init = 0.0;        // alpha = 1 at the start
+  double target_entropy_scale = 1.0;  // target entropy = -scale * d_a
+  bool learn_alpha = true;
+  bool antithetic = true;              // --symmetric 1
+  double mean_log_std_penalty = 1e-3;  // 0.001 (mean(mu^2) + mean(log_std^2))
+  /// false (reference): a truncated row gets mask 0 like a terminal one; true: only terminated
+  /// rows cut the bootstrap
+  bool bootstrap_truncated = false;
+  // the loop's business (spec §2.4): uniform random actions while total_step <= random_steps,
+  // updates every step once total_step >= update_after
+  int64_t random_steps = 10000;
+  int64_t update_after = 1000;
+  uint64_t seed = 1;
+  void validate() const;
+};
+
+// ---- pieces (spec §3.4) ----
+
+/// y = r + mask gamma (min(q1_target, q2_target) - alpha next_log_prob), all [R] (detach inputs)
+at::Tensor sac_critic_target(const at::Tensor& reward, const at::Tensor& mask,
+                             const at::Tensor& q1_target, const at::Tensor& q2_target,
+                             const at::Tensor& next_log_prob, double alpha, double gamma);
+
+/// MSE(q1, y) + MSE(q2, y); q [B], y [k B] (k = 2 with antithetic noise: the current Q values
+/// are duplicated to the k B rows, as the reference does)
+at::Tensor sac_critic_loss(const at::Tensor& q1, const at::Tensor& q2, const at::Tensor& y);
+
+/// -mean(q1_pi - alpha log_prob) + penalty (mean(mean^2) + mean(log_std^2))
+at::Tensor sac_actor_loss(const at::Tensor& q1_pi, const at::Tensor& log_prob, double alpha,
+                          const at::Tensor& mean, const at::Tensor& log_std, double penalty);
+
+/// -mean(log_alpha (log_prob + target_entropy)) with the bracket detached; its gradient raises
+/// alpha when the policy's entropy -log_prob is below the target
+at::Tensor sac_alpha_loss(const at::Tensor& log_alpha, const at::Tensor& log_prob,
+                          double target_entropy);
+
+class Sac final : public RlTrainer {
+ public:
+  Sac(int obs_dim, int act_dim, const SacConfig& config = {});
+  ~Sac() override;
+
+  std::string name() const override { return "sac"; }
+  bool on_policy() const override { return false; }
+  int64_t batch_size() const override { return config_.batch_size; }
+  /// tanh(mean + sigma eps), or tanh(mean) when deterministic (the reference's greedy action)
+  at::Tensor act(const at::Tensor& obs, bool deterministic) override;
+  /// samples batch_size() rows from the buffer, relabels them, one critic/actor/alpha step
+  Metrics update(ReplayBuffer& buffer, RewardFunction& reward) override;
+  /// the same on an explicit batch (rewards [B] already relabelled)
+  Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards);
+  double entropy_coef() const override;
+  /// log pi of a squashed action (atanh inversion; see TanhGaussianPolicy::log_prob)
+  at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) override;
+  void seed_sampler(uint64_t seed) override { gen_.set_current_seed(seed); }
+  void save(torch::serialize::OutputArchive& archive) const override;
+  void load(torch::serialize::InputArchive& archive) override;
+
+  nets::TanhGaussianPolicy& policy() { return actor_; }
+  nets::TanhGaussianPolicy& target_policy() { return target_actor_; }
+  nets::TwinQ& critic() { return critic_; }
+  nets::TwinQ& target_critic() { return target_critic_; }
+  const at::Tensor& log_alpha() const { return log_alpha_; }
+  double target_entropy() const { return target_entropy_; }
+  const SacConfig& config() const { return config_; }
+  int64_t num_updates() const { return updates_; }
+  at::Generator& generator() { return gen_; }
+
+ private:
+  SacConfig config_;
+  nets::TanhGaussianPolicy actor_{nullptr}, target_actor_{nullptr};
+  nets::TwinQ critic_{nullptr}, target_critic_{nullptr};
+  at::Tensor log_alpha_;
+  double target_entropy_;
+  std::unique_ptr<torch::optim::Adam> actor_optim_, critic_optim_, alpha_optim_;
+  std::vector<at::Tensor> actor_params_;
+  at::Generator gen_;
+  int64_t updates_ = 0;
+};
+
+}  // namespace vild::algo

@@ -1,0 +1,440 @@
+#include "algorithms/rl/trpo.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <ATen/Functions.h>
+#include <ATen/TensorOperators.h>
+#include <c10/core/GradMode.h>
+#include <torch/csrc/autograd/autograd.h>
+#include <torch/optim/adam.h>
+#include <torch/serialize/input-archive.h>
+#include <torch/serialize/output-archive.h>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "algorithms/rl/rl_util.h"
+#include "nets/gaussian.h"
+#include "nets/module_utils.h"
+#include "vild/error.h"
+
+namespace vild::algo {
+
+void TrpoConfig::validate() const {
+  VILD_CHECK(gamma > 0 && gamma <= 1, "trpo.gamma must be in (0, 1], got ", gamma);
+  VILD_CHECK(lambda >= 0 && lambda <= 1, "trpo.lambda must be in [0, 1], got ", lambda);
+  VILD_CHECK(value_lr > 0, "trpo.value_lr must be > 0, got ", value_lr);
+  VILD_CHECK(value_epochs >= 0, "trpo.value_epochs must be >= 0, got ", value_epochs);
+  VILD_CHECK(value_minibatch >= 1, "trpo.value_minibatch must be >= 1, got ", value_minibatch);
+  VILD_CHECK(cg_iters >= 1, "trpo.cg_iters must be >= 1, got ", cg_iters);
+  VILD_CHECK(damping >= 0, "trpo.damping must be >= 0, got ", damping);
+  VILD_CHECK(max_kl > 0, "trpo.max_kl must be > 0, got ", max_kl);
+  VILD_CHECK(max_backtracks >= 1, "trpo.max_backtracks must be >= 1, got ", max_backtracks);
+  VILD_CHECK(batch_size >= 1, "trpo.batch_size must be >= 1, got ", batch_size);
+  VILD_CHECK(fisher_stride >= 1, "trpo.fisher_stride must be >= 1, got ", fisher_stride);
+  VILD_CHECK(!hidden.empty(), "trpo.hidden must list at least one width (e.g. 100,100)");
+}
+
+// ---- conjugate gradient and line search (spec §3.2) ----
+
+at::Tensor conjugate_gradient(const std::function<at::Tensor(const at::Tensor&)>& avp,
+                              const at::Tensor& b, int iters, double residual_tol) {
+  c10::NoGradGuard no_grad;
+  at::Tensor x = at::zeros_like(b);
+  at::Tensor r = b.clone();
+  at::Tensor p = b.clone();
+  double rdotr = r.dot(r).item<double>();
+  if (rdotr < residual_tol) return x;  // b ~ 0: x = 0 (avoids 0/0)
+  for (int i = 0; i < iters; ++i) {
+    at::Tensor ap = avp(p);
+    const double alpha = rdotr / p.dot(ap).item<double>();
+    x.add_(p, alpha);
+    r.add_(ap, -alpha);
+    const double new_rdotr = r.dot(r).item<double>();
+    p = r + (new_rdotr / rdotr) * p;
+    rdotr = new_rdotr;
+    if (rdotr < residual_tol) break;
+  }
+  return x;
+}
+
+LineSearchResult line_search(const std::function<double(const at::Tensor&)>& loss_at,
+                             const at::Tensor& x0, const at::Tensor& fullstep,
+                             double expected_improve, double loss0, int max_backtracks,
+                             double accept_ratio) {
+  LineSearchResult out;
+  double frac = 1.0;
+  for (int k = 0; k < max_backtracks; ++k, frac *= 0.5) {
+    at::Tensor x = x0 + frac * fullstep;
+    const double loss = loss_at(x);
+    ++out.evaluations;
+    const double ratio = (loss0 - loss) / (expected_improve * frac);
+    if (ratio > accept_ratio) {
+      out.accepted = true;
+      out.params = x;
+      out.step_fraction = frac;
+      out.loss = loss;
+      return out;
+    }
+  }
+  out.params = x0;
+  out.loss = loss0;
+  return out;
+}
+
+// ---- Fisher-vector product ----
+
+GaussianFisher::GaussianFisher(nets::GaussianPolicyImpl& policy, const at::Tensor& obs,
+                               double damping, bool damping_bug, Mode mode, int64_t bug_rows)
+    : mode_(mode), damping_(damping), bug_(damping_bug) {
+  VILD_CHECK(policy.std_mode() == nets::StdMode::kFree,
+             "GaussianFisher: the analytic Fisher needs the free log-std policy (StdMode::kFree)");
+  act_dim_ = policy.act_dim();
+  n_ = obs.size(0);
+  bug_rows_ = bug_rows >= 0 ? bug_rows : n_;
+  num_params_ = nets::num_parameters(policy);
+  if (mode_ == Mode::kAnalytic) {
+    c10::NoGradGuard no_grad;
+    // cache the forward pass: h[k] is the input of hidden layer k, dact[k] its activation's
+    // derivative; the mean is tanh(h[L] W_out^T + b_out)
+    at::Tensor h = obs.contiguous();
+    for (const auto& layer : policy.hidden_layers()) {
+      h_.push_back(h);
+      w_.push_back(layer->weight);
+      at::Tensor z = at::addmm(layer->bias, h, layer->weight.t());
+      if (policy.activation() == nets::Activation::kTanh) {
+        h = nets::fast_tanh(z);
+        dact_.push_back(1.0 - h.square());
+      } else {
+        h = at::relu(z);
+        dact_.push_back((z > 0).to(z.scalar_type()));
+      }
+    }
+    h_.push_back(h);
+    w_out_ = policy.mean_head()->weight;
+    mean_ = nets::fast_tanh(at::addmm(policy.mean_head()->bias, h, w_out_.t()));
+    dmu_ = 1.0 - mean_.square();
+    m_ = at::exp(-2.0 * at::clamp(policy.log_std_parameter(), nets::kLogStdMin, nets::kLogStdMax));
+    return;
+  }
+  auto all = policy.parameters();
+  // parameter 0 is the log-std (spec §1.1); the mean does not depend on it
+  params_.assign(all.begin() + 1, all.end());
+  c10::AutoGradMode grad_mode(true);
+  nets::GaussianParams gp = policy.forward(obs);
+  mu_ = gp.mean.reshape({-1});
+  // M = 1/sigma^2 for every (row, dim), detached
+  m_ = at::exp(-2.0 * gp.log_std.detach()).reshape({-1});
+  // J^T t as a function of the dummy t (double-backward trick), built once
+  ones_ = at::ones_like(mu_).requires_grad_(true);
+  auto jt = torch::autograd::grad({(mu_ * ones_).sum()}, params_, {}, /*retain_graph=*/true,
+                                  /*create_graph=*/true);
+  std::vector<at::Tensor> flat;
+  for (auto& g : jt) flat.push_back(g.reshape({-1}));
+  jt_ = at::cat(flat);
+}
+
+at::Tensor GaussianFisher::jvp_mean(const at::Tensor& v) const {
+  VILD_CHECK(mode_ == Mode::kAnalytic, "GaussianFisher::jvp_mean needs Mode::kAnalytic");
+  c10::NoGradGuard no_grad;
+  const size_t layers = w_.size();
+  // forward mode, layer by layer: dz_k = dh_{k-1} W_k^T + h_{k-1} dW_k^T + db_k
+  int64_t off = act_dim_;
+  at::Tensor dh;
+  for (size_t k = 0; k <= layers; ++k) {
+    const at::Tensor& w = k < layers ? w_[k] : w_out_;
+    at::Tensor dw = v.narrow(0, off, w.numel()).view(w.sizes());
+    off += w.numel();
+    at::Tensor db = v.narrow(0, off, w.size(0));
+    off += w.size(0);
+    at::Tensor dz = at::addmm(db, h_[k], dw.t());
+    if (dh.defined()) dz.addmm_(dh, w.t());
+    dh = k < layers ? dz.mul_(dact_[k]) : dz.mul_(dmu_);
+  }
+  return dh;
+}
+
+at::Tensor GaussianFisher::vjp_mean(const at::Tensor& g_mean) const {
+  VILD_CHECK(mode_ == Mode::kAnalytic, "GaussianFisher::vjp_mean needs Mode::kAnalytic");
+  c10::NoGradGuard no_grad;
+  const size_t layers = w_.size();
+  at::Tensor out = at::empty({num_params_}, g_mean.options());
+  out.narrow(0, 0, act_dim_).zero_();  // the mean does not depend on the log-std
+  // offsets of each layer's (weight, bias) in the flat vector
+  std::vector<int64_t> offsets(layers + 1);
+  int64_t off = act_dim_;
+  for (size_t k = 0; k <= layers; ++k) {
+    offsets[k] = off;
+    const at::Tensor& w = k < layers ? w_[k] : w_out_;
+    off += w.numel() + w.size(0);
+  }
+  // backpropagation through the cached activations
+  at::Tensor g = g_mean * dmu_;
+  for (size_t k = layers + 1; k-- > 0;) {
+    const at::Tensor& w = k < layers ? w_[k] : w_out_;
+    if (k < layers) g.mul_(dact_[k]);
+    at::Tensor gw = out.narrow(0, offsets[k], w.numel()).view(w.sizes());
+    at::Tensor gb = out.narrow(0, offsets[k] + w.numel(), w.size(0));
+    at::mm_out(gw, g.t(), h_[k]);
+    at::sum_out(gb, g, {0});
+    if (k > 0) g = at::mm(g, w);
+  }
+  return out;
+}
+
+at::Tensor GaussianFisher::jtmjv_analytic(const at::Tensor& v) const {
+  // u = M J v / N, then J^T u
+  return vjp_mean(jvp_mean(v).mul_(m_).div_(static_cast<double>(n_)));
+}
+
+at::Tensor GaussianFisher::jtmjv_autograd(const at::Tensor& v) const {
+  const at::Tensor v_rest = v.narrow(0, act_dim_, num_params_ - act_dim_).detach();
+  // J v = d/dt (J^T t) . v
+  at::Tensor jv =
+      torch::autograd::grad({(jt_ * v_rest).sum()}, {ones_}, {}, /*retain_graph=*/true)[0];
+  // J^T (M J v) = d/dtheta sum(M J v * mu)
+  at::Tensor mjv = (m_ * jv).detach();
+  auto g = torch::autograd::grad({(mjv * mu_).sum()}, params_, {}, /*retain_graph=*/true);
+  std::vector<at::Tensor> parts;
+  parts.reserve(g.size() + 1);
+  parts.push_back(at::zeros({act_dim_}, v.options()));  // log-std block of J^T M J v is zero
+  for (auto& gi : g) parts.push_back(gi.reshape({-1}));
+  return at::cat(parts).div_(static_cast<double>(n_));
+}
+
+at::Tensor GaussianFisher::operator()(const at::Tensor& v) const {
+  VILD_CHECK(v.dim() == 1 && v.numel() == num_params_, "GaussianFisher: v has shape ", v.sizes(),
+             " but the policy has ", num_params_, " parameters");
+  c10::NoGradGuard no_grad_outside;
+  at::Tensor out;
+  {
+    c10::AutoGradMode mode(mode_ == Mode::kAutograd);
+    out = mode_ == Mode::kAnalytic ? jtmjv_analytic(v) : jtmjv_autograd(v);
+  }
+  // S(v): the log-std Fisher 2 v. The reference slices by the size of M (N * d_a), spec §10.2.
+  const int64_t s_len = bug_ ? std::min(bug_rows_ * act_dim_, num_params_) : act_dim_;
+  out.narrow(0, 0, s_len).add_(v.narrow(0, 0, s_len), 2.0);
+  return out.add_(v, damping_);
+}
+
+at::Tensor fisher_vector_product(nets::GaussianPolicyImpl& policy, const at::Tensor& obs,
+                                 const at::Tensor& v, double damping, bool damping_bug,
+                                 GaussianFisher::Mode mode) {
+  return GaussianFisher(policy, obs, damping, damping_bug, mode)(v);
+}
+
+// ---- losses ----
+
+at::Tensor trpo_surrogate_loss(const at::Tensor& log_prob, const at::Tensor& old_log_prob,
+                               const at::Tensor& advantages, const at::Tensor& entropy,
+                               double entropy_coef) {
+  return -((advantages * at::exp(log_prob - old_log_prob)).mean() + entropy_coef * entropy);
+}
+
+at::Tensor gaussian_kl(const at::Tensor& old_mean, const at::Tensor& old_log_std,
+                       const at::Tensor& new_mean, const at::Tensor& new_log_std) {
+  at::Tensor var_old = at::exp(2.0 * old_log_std), var_new = at::exp(2.0 * new_log_std);
+  at::Tensor kl = new_log_std - old_log_std +
+                  (var_old + (old_mean - new_mean).square()) / (2.0 * var_new) - 0.5;
+  return kl.sum(-1).mean();
+}
+
+// ---- the trainer ----
+
+Trpo::Trpo(int obs_dim, int act_dim, const TrpoConfig& config)
+    : config_(config), gen_(at::make_generator<at::CPUGeneratorImpl>(config.seed)) {
+  config_.validate();
+  policy_ = nets::GaussianPolicy(nets::GaussianPolicyOptions(obs_dim, act_dim)
+                                     .hidden(config_.hidden)
+                                     .activation(config_.activation)
+                                     .std_mode(nets::StdMode::kFree)
+                                     .log_std_init(config_.log_std_init));
+  value_ = nets::ValueNet(obs_dim, config_.hidden, config_.activation);
+  // spec §3.2: only the value net has an optimiser
+  value_optim_ = std::make_unique<torch::optim::Adam>(value_->parameters(),
+                                                      torch::optim::AdamOptions(config_.value_lr));
+}
+
+Trpo::~Trpo() = default;
+
+at::Tensor Trpo::act(const at::Tensor& obs, bool deterministic) {
+  c10::NoGradGuard no_grad;
+  if (deterministic) return policy_->greedy_action(obs);
+  return policy_->sample(obs, gen_).action;
+}
+
+at::Tensor Trpo::log_prob(const at::Tensor& obs, const at::Tensor& act) {
+  c10::NoGradGuard no_grad;
+  return policy_->log_prob(obs, act);
+}
+
+Metrics Trpo::update(ReplayBuffer& buffer, RewardFunction& reward) {
+  TransitionBatch batch = buffer.all();
+  VILD_CHECK(batch.size() >= 2, "Trpo::update: the buffer holds ", batch.size(),
+             " rows; an on-policy update needs at least 2 (collect batch_size() rows first)");
+  at::Tensor r;
+  {
+    c10::NoGradGuard no_grad;
+    r = reward.reward(batch);
+  }
+  return update_batch(batch, r);
+}
+
+Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
+  const at::Tensor obs = batch.obs.contiguous();
+  const at::Tensor act = batch.act.contiguous();
+  const int64_t n = obs.size(0);
+
+  using Clock = std::chrono::steady_clock;
+  auto ms_since = [](Clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+  };
+  const auto t_start = Clock::now();
+  // (a) V(s) of the batch under the current value net -> GAE (spec §3.1)
+  GaeResult gae = on_policy_advantages(*value_, batch, check_rewards(rewards, n, "Trpo::update"),
+                                       config_.gamma, config_.lambda, config_.bootstrap_truncated);
+
+  const double gae_ms = ms_since(t_start);
+  const auto t_value = Clock::now();
+  // (b) value regression first: epochs of shuffled minibatches (spec §3.2)
+  const double value_loss =
+      fit_value(*value_, *value_optim_, obs, gae.returns, config_.value_epochs,
+                config_.value_minibatch, gen_, config_.analytic_gradients);
+
+  const double value_ms = ms_since(t_value);
+  const auto t_policy = Clock::now();
+  // (c) policy step with the advantages from (a)
+  const at::Tensor adv = gae.advantages;
+  const auto mode = config_.analytic_gradients ? GaussianFisher::Mode::kAnalytic
+                                               : GaussianFisher::Mode::kAutograd;
+  GaussianFisher fisher(*policy_, obs, config_.damping, config_.fisher_damping_bug, mode);
+  nets::GaussianParams old;
+  at::Tensor old_lp, loss_grad;
+  double loss0 = 0.0;
+  if (config_.analytic_gradients) {
+    // gradient of L at theta_old, where rho = 1: dL/dlogpi_i = -A_i / N, and
+    // dlogpi/dmu = (a - mu) / sigma^2, dlogpi/dlogsigma = z^2 - 1 (z = (a - mu) / sigma)
+    c10::NoGradGuard no_grad;
+    const at::Tensor& ls_param = policy_->log_std_parameter();
+    const at::Tensor log_std = at::clamp(ls_param, nets::kLogStdMin, nets::kLogStdMax);
+    old.mean = fisher.mean();
+    old.log_std = log_std.expand_as(old.mean);
+    const at::Tensor inv_std = at::exp(-log_std);
+    const at::Tensor z = (act - old.mean) * inv_std;
+    old_lp = nets::gaussian_log_prob_from_noise(z, old.log_std);
+    const at::Tensor dl_dlp = (adv * (-1.0 / static_cast<double>(n))).unsqueeze(1);
+    loss_grad = fisher.vjp_mean(dl_dlp * z * inv_std);
+    // log-std block: surrogate term plus the entropy's d/dlogsigma = 1 (zero where clamped)
+    at::Tensor g_ls = (dl_dlp * (z.square() - 1.0)).sum(0) - config_.entropy_coef;
+    g_ls = g_ls * ((ls_param >= nets::kLogStdMin) & (ls_param <= nets::kLogStdMax)).squeeze(0);
+    loss_grad.narrow(0, 0, policy_->act_dim()).copy_(g_ls);
+    loss0 = trpo_surrogate_loss(old_lp, old_lp, adv, policy_->entropy(), config_.entropy_coef)
+                .item<double>();
+  } else {
+    {
+      c10::NoGradGuard no_grad;
+      old = policy_->forward(obs);
+      old_lp = nets::gaussian_log_prob(act, old.mean, old.log_std);
+    }
+    at::Tensor loss = trpo_surrogate_loss(policy_->log_prob(obs, act), old_lp, adv,
+                                          policy_->entropy(), config_.entropy_coef);
+    auto grads = torch::autograd::grad({loss}, policy_->parameters());
+    std::vector<at::Tensor> flat;
+    for (auto& g : grads) flat.push_back(g.reshape({-1}));
+    loss_grad = at::cat(flat);
+    loss0 = loss.item<double>();
+  }
+
+  const double grad_ms = ms_since(t_policy);
+  const auto t_cg = Clock::now();
+  // Fisher products on the whole batch (reference) or on every fisher_stride-th row
+  std::unique_ptr<GaussianFisher> sub_fisher;
+  if (config_.fisher_stride > 1) {
+    sub_fisher =
+        std::make_unique<GaussianFisher>(*policy_, obs.slice(0, 0, n, config_.fisher_stride),
+                                         config_.damping, config_.fisher_damping_bug, mode, n);
+  }
+  const GaussianFisher& fvp = sub_fisher ? *sub_fisher : fisher;
+  at::Tensor stepdir = conjugate_gradient([&](const at::Tensor& v) { return fvp(v); }, -loss_grad,
+                                          config_.cg_iters, config_.cg_residual_tol);
+  const double shs = 0.5 * stepdir.dot(fvp(stepdir)).item<double>();
+  // a vanishing or non-finite step (e.g. all advantages equal) leaves the policy unchanged
+  const bool usable = std::isfinite(shs) && shs > 0;
+  const double beta = usable ? std::sqrt(config_.max_kl / shs) : 0.0;
+  const at::Tensor fullstep = stepdir * beta;
+  const double expected = -loss_grad.dot(fullstep).item<double>();
+
+  const double cg_ms = ms_since(t_cg);
+  const auto t_ls = Clock::now();
+  const at::Tensor x0 = nets::flat_parameters(*policy_);
+  auto loss_at = [&](const at::Tensor& x) {
+    c10::NoGradGuard no_grad;
+    nets::set_flat_parameters(*policy_, x);
+    return trpo_surrogate_loss(policy_->log_prob(obs, act), old_lp, adv, policy_->entropy(),
+                               config_.entropy_coef)
+        .item<double>();
+  };
+  LineSearchResult ls;
+  if (usable) {
+    ls = line_search(loss_at, x0, fullstep, expected, loss0, config_.max_backtracks,
+                     config_.accept_ratio);
+  } else {
+    ls.params = x0;
+    ls.loss = loss0;
+  }
+  nets::set_flat_parameters(*policy_, ls.params);
+  ++updates_;
+  const double ls_ms = ms_since(t_ls);
+
+  double kl = 0.0, entropy = 0.0;
+  {
+    c10::NoGradGuard no_grad;
+    nets::GaussianParams now = policy_->forward(obs);
+    kl = gaussian_kl(old.mean, old.log_std, now.mean, now.log_std).item<double>();
+    entropy = policy_->entropy().item<double>();
+  }
+  return {{"loss/value", value_loss},
+          {"loss/policy", loss0},
+          {"loss/policy_after", ls.loss},
+          {"trpo/kl", kl},
+          {"trpo/step_fraction", ls.step_fraction},
+          {"trpo/accepted", ls.accepted ? 1.0 : 0.0},
+          {"trpo/expected_improve", expected},
+          {"policy/entropy", entropy},
+          {"policy/batch_rows", static_cast<double>(n)},
+          {"time/gae_ms", gae_ms},
+          {"time/value_fit_ms", value_ms},
+          {"time/policy_grad_ms", grad_ms},
+          {"time/cg_ms", cg_ms},
+          {"time/line_search_ms", ls_ms},
+          {"time/update_ms", ms_since(t_start)}};
+}
+
+void Trpo::save(torch::serialize::OutputArchive& archive) const {
+  torch::serialize::OutputArchive policy, value, optim;
+  policy_->save(policy);
+  value_->save(value);
+  value_optim_->save(optim);
+  archive.write("policy", policy);
+  archive.write("value", value);
+  archive.write("value_optim", optim);
+  archive.write("rng", gen_.get_state());
+  write_scalar(archive, "updates", static_cast<double>(updates_));
+}
+
+void Trpo::load(torch::serialize::InputArchive& archive) {
+  torch::serialize::InputArchive policy, value, optim;
+  archive.read("policy", policy);
+  archive.read("value", value);
+  archive.read("value_optim", optim);
+  policy_->load(policy);
+  value_->load(value);
+  value_optim_->load(optim);
+  at::Tensor rng;
+  archive.read("rng", rng);
+
+  gen_.set_state(rng);
+  updates_ = static_cast<int64_t>(read_scalar(archive, "updates"));
+}
+
+}  // namespace vild::algo

@@ -1,0 +1,171 @@
+// `vild train` / `vild eval` end to end: files, resume after SIGKILL, learning, errors
+#include <signal.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "tests/tools/test_util.h"
+#include "vild/json.h"
+#include "vild/run_dir.h"
+
+namespace vild {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_vild;
+
+std::string fresh_dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("vild_train_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d.string();
+}
+
+// progress.csv without the wall-clock columns (wall_s, steps_per_s)
+std::vector<std::string> deterministic_rows(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<std::string> rows;
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string field, kept;
+    int col = 0;
+    while (std::getline(ss, field, ',')) {
+      if (col != 1 && col != 9) kept += field + ",";
+      ++col;
+    }
+    rows.push_back(kept);
+  }
+  return rows;
+}
+
+const char* kSmallSac =
+    "train --env Pendulum-v0 --algo sac --steps 3000 --seed 4 --eval-every 500 --eval-episodes 3 "
+    "--sac.random-steps 500 --sac.update-after 200 --checkpoint-every 500 "
+    "--checkpoint-interval-s 0 --quiet";
+
+TEST(Train, WritesRunDirectoryFiles) {
+  const std::string out = fresh_dir("files");
+  const auto r = run_vild(std::string(kSmallSac) + " --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  RunDir rd{out};
+  ASSERT_TRUE(file_exists(rd.config()));
+  ASSERT_TRUE(file_exists(rd.latest_checkpoint()));
+  const Json s = read_json_file(rd.summary_json());
+  for (const char* k : {"final_score", "steps", "wall_s", "config"}) EXPECT_TRUE(s.contains(k)) << k;
+  EXPECT_EQ(s.at("steps").as_int(), 3000);
+  const auto rows = deterministic_rows(rd.progress_csv());
+  ASSERT_EQ(rows.size(), 1u + 7u);  // header + evaluations at 0, 500, ..., 3000
+  const std::string header = read_text_file(rd.progress_csv()).substr(0, 200);
+  for (const char* c : {"step", "wall_s", "eval_return_mean", "eval_return_se", "eval_return_min",
+                        "eval_return_max"})
+    EXPECT_NE(header.find(c), std::string::npos) << c;
+  // a second run into the same directory is refused (use --resume)
+  const auto again = run_vild(std::string(kSmallSac) + " --out " + out);
+  EXPECT_NE(again.exit_code, 0);
+  EXPECT_NE(again.output.find("--resume"), std::string::npos) << again.output;
+  // vild eval reads the run back
+  const auto ev = run_vild("eval --checkpoint " + out + " --episodes 4 --json");
+  ASSERT_EQ(ev.exit_code, 0) << ev.output;
+  EXPECT_EQ(Json::parse(ev.output).at("training_steps").as_int(), 3000);
+}
+
+TEST(Train, ResumeAfterSigkillContinuesExactly) {
+  const std::string ref = fresh_dir("ref"), cut = fresh_dir("cut");
+  ASSERT_EQ(run_vild(std::string(kSmallSac) + " --out " + ref).exit_code, 0);
+  // start the same run and kill it once it has written a checkpoint past the first third
+  const std::string cmd = std::string(VILD_BUILD_DIR) + "/vild " + kSmallSac + " --out " + cut;
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", ("exec " + cmd + " >/dev/null 2>&1").c_str(), nullptr);
+    _exit(127);
+  }
+  RunDir rd{cut};
+  bool killed = false;
+  for (int i = 0; i < 6000 && !killed; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (file_exists(rd.latest_checkpoint()) && file_exists(rd.progress_csv()) &&
+        deterministic_rows(rd.progress_csv()).size() >= 4) {
+      kill(pid, SIGKILL);
+      killed = true;
+    }
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(killed) << "the run finished before it could be killed";
+  ASSERT_FALSE(file_exists(rd.summary_json()));
+  const auto logged_before = deterministic_rows(rd.progress_csv());
+  const auto r = run_vild("train --resume " + cut + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto resumed = deterministic_rows(rd.progress_csv());
+  // nothing logged before the kill is lost, and the run continues as if never interrupted
+  ASSERT_GE(resumed.size(), logged_before.size());
+  for (size_t i = 0; i < logged_before.size(); ++i) EXPECT_EQ(resumed[i], logged_before[i]);
+  EXPECT_EQ(resumed, deterministic_rows(RunDir{ref}.progress_csv()));
+  EXPECT_EQ(read_json_file(rd.summary_json()).at("final_score").as_number(),
+            read_json_file(RunDir{ref}.summary_json()).at("final_score").as_number());
+}
+
+TEST(Train, OnPolicyResumeContinuesExactly) {
+  const std::string base =
+      "train --env Pendulum-v0 --algo trpo --steps 4000 --seed 2 --eval-every 1000 "
+      "--eval-episodes 2 --checkpoint-every 1000 --checkpoint-interval-s 0 --quiet --out ";
+  const std::string ref = fresh_dir("tref");
+  ASSERT_EQ(run_vild(base + ref).exit_code, 0);
+  // the same run stopped at 2000 steps, then resumed to 4000 through its config
+  const std::string half = fresh_dir("thalf");
+  std::string half_cmd = base + half;
+  half_cmd.replace(half_cmd.find("--steps 4000"), 12, "--steps 2000");
+  ASSERT_EQ(run_vild(half_cmd).exit_code, 0);
+  // a 2000-step run's latest checkpoint is at step 2000; continue it with more steps
+  const auto r = run_vild("train --resume " + half + " --steps 4000 --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(deterministic_rows(RunDir{half}.progress_csv()),
+            deterministic_rows(RunDir{ref}.progress_csv()));
+}
+
+TEST(Train, SacImprovesPendulum) {
+  // seeded learning check: 10k steps of SAC with a short warm-up
+  const std::string out = fresh_dir("learn");
+  const auto r = run_vild(
+      "train --env Pendulum-v0 --algo sac --steps 10000 --seed 1 --eval-every 1000 "
+      "--sac.random-steps 1000 --quiet --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(RunDir{out}.progress_csv());
+  std::string line;
+  std::getline(in, line);
+  std::vector<double> evals;
+  while (std::getline(in, line)) evals.push_back(std::stod(line.substr(line.find(',', line.find(',') + 1) + 1)));
+  ASSERT_GE(evals.size(), 10u);
+  // random policy: about -1200; after 10k steps the last two evaluations are far better
+  const double last = 0.5 * (evals[evals.size() - 1] + evals[evals.size() - 2]);
+  std::cout << "SAC Pendulum-v0: first eval " << evals.front() << ", last two " << last << "\n";
+  EXPECT_LT(evals.front(), -900);
+  EXPECT_GT(last, -800);
+}
+
+TEST(Train, BadInputFailsClearly) {
+  auto r = run_vild("train --env Pendulum-v0 --algo dqn --out /tmp/x");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--algo"), std::string::npos) << r.output;
+  r = run_vild("train --env Pendulum-v0 --algo sac");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--out"), std::string::npos) << r.output;
+  r = run_vild("train --env Nope-v1 --out /tmp/x");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("Nope-v1"), std::string::npos) << r.output;
+  r = run_vild("train --resume /nonexistent/run --quiet");
+  EXPECT_NE(r.exit_code, 0);
+  r = run_vild("eval --checkpoint /nonexistent/run");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--checkpoint"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace vild

@@ -1,0 +1,153 @@
+// the RL benchmark behind `vild bench rl` (declared in tools/bench/bench_rl.h)
+#include "tools/bench/bench_rl.h"
+
+#include <ATen/Context.h>
+#include <ATen/Functions.h>
+#include <ATen/Parallel.h>
+#include <ATen/TensorOperators.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "algorithms/rl/ppo.h"
+#include "algorithms/rl/sac.h"
+#include "algorithms/rl/trpo.h"
+#include "vild/malloc_tuning.h"
+#include "vild/replay_buffer.h"
+#include "vild/reward_function.h"
+
+namespace vild::bench {
+
+namespace {
+
+struct Timing {
+  double median_ms = 0, min_ms = 0;  // wall clock
+  double cpu_ms = 0;                 // median thread CPU time (robust to a loaded machine)
+};
+
+double thread_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
+}
+
+// runs fn `warmup` times, then `reps` timed times
+Timing time_it(const std::function<void()>& fn, int warmup, int reps) {
+  for (int i = 0; i < warmup; ++i) fn();
+  std::vector<double> ms, cpu;
+  for (int i = 0; i < reps; ++i) {
+    const double c0 = thread_cpu_ms();
+    auto t0 = std::chrono::steady_clock::now();
+    fn();
+    auto t1 = std::chrono::steady_clock::now();
+    cpu.push_back(thread_cpu_ms() - c0);
+    ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  std::sort(cpu.begin(), cpu.end());
+  return {ms[ms.size() / 2], ms.front(), cpu[cpu.size() / 2]};
+}
+
+std::string fmt(const char* f, double a, double b = 0, double c = 0) {
+  char buf[160];
+  std::snprintf(buf, sizeof(buf), f, a, b, c);
+  return buf;
+}
+
+// a batch of whole episodes in time order, actions from the trainer's policy
+TransitionBatch on_policy_batch(RlTrainer& t, int64_t n, int obs_dim) {
+  TransitionBatch b;
+  b.obs = at::randn({n, obs_dim});
+  b.next_obs = at::randn({n, obs_dim});
+  b.act = t.act(b.obs, false);
+  b.reward = at::randn({n});
+  b.terminated = at::zeros({n});
+  b.truncated = at::zeros({n});
+  b.truncated[n - 1] = 1;
+  return b;
+}
+
+}  // namespace
+
+void bench_rl_updates(std::ostream& os) {
+  // without this, glibc mmaps and page-faults every batch-sized temporary (see malloc_tuning.h)
+  const bool tuned = tune_malloc_for_tensors();
+  const int threads_before = at::get_num_threads();
+  at::set_num_threads(1);
+  at::manual_seed(0);
+  os << "vild bench rl (1 intra-op thread, malloc tuning " << (tuned ? "on" : "unavailable")
+     << "): median wall ms [min wall] {median thread-CPU ms}\n";
+
+  // TRPO: 1000 rows of HalfCheetah size (17 / 6); reference settings, then the subsampled Fisher
+  for (int stride : {1, 5}) {
+    algo::TrpoConfig cfg;
+    cfg.fisher_stride = stride;
+    algo::Trpo trpo(17, 6, cfg);
+    TransitionBatch b = on_policy_batch(trpo, 1000, 17);
+    Metrics last;
+    Timing t = time_it([&] { last = trpo.update_batch(b, b.reward); }, 2, 15);
+    os << fmt("  trpo update   1000 x 17/6      %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
+              t.cpu_ms)
+       << (stride == 1 ? "  (reference full-batch Fisher; target <= 15 ms)\n"
+                       : "  (fisher_stride 5)\n");
+    os << "      last update's phases (wall ms):";
+    for (const auto& kv : last) {
+      if (kv.first.rfind("time/", 0) == 0 && kv.first != "time/update_ms") {
+        os << " " << kv.first.substr(5, kv.first.size() - 8) << fmt(" %.2f", kv.second);
+      }
+    }
+    os << "\n";
+  }
+  // PPO: the same batch; 80 full-batch epochs unless the KL stop triggers (fixed 80 here)
+  {
+    algo::PpoConfig cfg;
+    cfg.target_kl = 1e9;  // time all 80 epochs
+    algo::Ppo ppo(17, 6, cfg);
+    TransitionBatch b = on_policy_batch(ppo, 1000, 17);
+    Timing t = time_it([&] { ppo.update_batch(b, b.reward); }, 1, 7);
+    os << fmt("  ppo update    1000 x 17/6      %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
+              t.cpu_ms)
+       << fmt("  (all 80 epochs, %.3f ms/epoch)\n", t.median_ms / 80);
+  }
+  // SAC: batch 256 of Humanoid size (376 / 17) from a replay buffer
+  {
+    algo::Sac sac(376, 17);
+    const int64_t n = 5000;
+    ReplayBuffer buf(n, 376, 17);
+    at::Tensor obs = at::randn({n, 376}), next = at::randn({n, 376});
+    at::Tensor act = at::rand({n, 17}) * 2 - 1, rew = at::randn({n});
+    std::vector<uint8_t> flags(static_cast<size_t>(n), 0);
+    buf.add(obs.data_ptr<float>(), act.data_ptr<float>(), rew.data_ptr<float>(),
+            next.data_ptr<float>(), flags.data(), flags.data(), nullptr, n);
+    EnvReward reward;
+    Timing t = time_it([&] { sac.update(buf, reward); }, 5, 50);
+    os << fmt("  sac update    256 x 376/17     %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
+              t.cpu_ms)
+       << "  (target <= 3 ms)\n";
+    Timing s = time_it([&] { buf.sample(256); }, 5, 200);
+    os << fmt("  buffer sample 256 x 376/17     %8.3f ms  [%6.3f]\n", s.median_ms, s.min_ms);
+  }
+  // batched stochastic actions
+  {
+    algo::Trpo trpo(17, 6);
+    algo::Sac sac(376, 17);
+    os << "  batched act(obs, stochastic): envs   trpo 17/6 ms (us/env)   sac 376/17 ms (us/env)\n";
+    for (int64_t envs : {1, 2, 4, 8, 16, 32, 64}) {
+      at::Tensor o1 = at::randn({envs, 17}), o2 = at::randn({envs, 376});
+      Timing a = time_it([&] { trpo.act(o1, false); }, 20, 300);
+      Timing b = time_it([&] { sac.act(o2, false); }, 20, 300);
+      os << fmt("                                 %4.0f", static_cast<double>(envs))
+         << fmt("   %8.4f (%7.2f)", a.median_ms, 1000 * a.median_ms / static_cast<double>(envs))
+         << fmt("        %8.4f (%7.2f)\n", b.median_ms,
+                1000 * b.median_ms / static_cast<double>(envs));
+    }
+  }
+  at::set_num_threads(threads_before);
+}
+
+}  // namespace vild::bench

@@ -1,0 +1,58 @@
+// `vild train`: RL (and, with --method, imitation) on the env pool, logged to a run directory
+#include <filesystem>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "envs/registry.h"
+#include "tools/cli/cli.h"
+#include "tools/cli/train_options.h"
+#include "vild/error.h"
+#include "vild/json.h"
+#include "vild/run_dir.h"
+#include "vild/seeding.h"
+
+namespace vild::cli {
+
+void add_train_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand("train", "Train a policy (RL with the env's reward)");
+  auto o = std::make_shared<TrainOptions>();
+  add_train_options(*cmd, *o);
+  // read by expand_train_config() in cli.cc before parsing; declared here for --help
+  cmd->add_option("--config", "TOML file of options (a run's config.toml works); flags override it");
+  cmd->callback([o, cmd] {
+    check_env_id("--env", o->loop.env_id);
+    const bool resume = !o->resume.empty();
+    if (resume && o->out.empty()) o->out = o->resume;
+    if (o->out.empty()) throw UsageError("--out: a run directory is required (or --resume DIR)");
+    if (resume && std::filesystem::weakly_canonical(o->out) != std::filesystem::weakly_canonical(o->resume))
+      throw UsageError("--resume and --out name different directories");
+    finalize_train_options(*o);
+    RunDir rd{o->out};
+    if (!resume && file_exists(rd.latest_checkpoint()))
+      throw UsageError("--out '" + o->out + "' already holds a run; continue it with --resume " +
+                       o->out + " or choose another directory");
+    rd.create();
+    if (!resume) atomic_write_file(rd.config(), cmd->config_to_str(true, false));
+    set_torch_threads(o->torch_threads);
+    seed_torch(derive_seed(o->loop.seed, "torch"));
+    const auto& spec = envs::env_spec(o->loop.env_id);
+    auto trainer = algo::make_rl_trainer(o->algo, spec.obs_dim, spec.act_dim, o->rl, o->loop.seed,
+                                         o->loop.bootstrap_truncation);
+    TrainConfig cfg = o->loop;
+    cfg.method = "rl";
+    Json extra = Json::object();
+    extra.set("config", read_text_file(rd.config()));
+    cfg.extra_summary = extra;
+    TrainLoop loop(cfg, *trainer, nullptr, rd);
+    const auto sum = loop.run(resume);
+    std::cout << fmt::format("{} {} seed {}: final score {:.2f} (mean of the last {} evaluations), "
+                             "{} steps in {:.1f} s; run directory {}\n",
+                             o->algo, o->loop.env_id, o->loop.seed, sum.final_score,
+                             std::min<size_t>(sum.evals.size(), static_cast<size_t>(cfg.final_window)),
+                             sum.steps, sum.wall_s, o->out);
+  });
+}
+
+}  // namespace vild::cli

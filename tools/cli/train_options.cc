@@ -1,0 +1,120 @@
+#include "tools/cli/train_options.h"
+
+#include <CLI/CLI.hpp>
+
+#include "nets/mlp.h"
+#include "tools/cli/cli.h"
+
+namespace vild::cli {
+
+namespace {
+
+void add_activation(CLI::App& cmd, const std::string& name, nets::Activation& act) {
+  auto text = std::make_shared<std::string>(nets::to_string(act));
+  cmd.add_option_function<std::string>(
+         name, [&act](const std::string& v) { act = nets::parse_activation(v); },
+         "Hidden activation: tanh or relu")
+      ->check(CLI::IsMember({"tanh", "relu"}))
+      ->default_str(*text);
+}
+
+}  // namespace
+
+void add_train_options(CLI::App& cmd, TrainOptions& o) {
+  auto& l = o.loop;
+  cmd.add_option("--env", l.env_id, "Gym id (see `vild envs`)")->required();
+  cmd.add_option("--algo", o.algo, "RL trainer: trpo, ppo or sac")
+      ->check(CLI::IsMember({"trpo", "ppo", "sac"}))
+      ->capture_default_str();
+  cmd.add_option("--steps", o.steps, "Env steps (0: the reference's 5M on-policy, 1M SAC)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--seed", l.seed, "Seed (the paper runs seeds 1..5)")->capture_default_str();
+  cmd.add_option("--out", o.out, "Run directory (config.toml, progress.csv, summary.json, checkpoints/)");
+  cmd.add_option("--resume", o.resume, "Continue the run in this directory from its latest checkpoint");
+  cmd.add_option("--num-envs", l.num_envs, "Training envs in the pool (the reference uses 1)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_option("--threads", l.threads, "Env pool threads")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd.add_option("--torch-threads", o.torch_threads, "Torch intra-op threads (0: all cores)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--eval-every", l.eval_every, "Evaluate every E env steps (0: steps / 1000)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--eval-episodes", l.eval_episodes, "Greedy episodes per evaluation")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_option("--final-window", l.final_window, "Final score = mean of the last W evaluations")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_option("--checkpoint-every", l.checkpoint_every, "Checkpoint every C env steps (0: 10 E)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--checkpoint-interval-s", l.checkpoint_min_interval_s,
+                 "At most one checkpoint per this many wall seconds (the final one is always written)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_flag("--bootstrap-truncation", l.bootstrap_truncation,
+               "Bootstrap through time-limit truncation (default: the reference's terminal)");
+  cmd.add_option("--replay-capacity", l.replay_capacity, "Off-policy replay capacity")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd.add_option("--save-buffer", l.save_buffer, "Keep the off-policy replay buffer in checkpoints")
+      ->capture_default_str();
+  cmd.add_flag("!--quiet", l.progress, "No live progress line");
+
+  auto& t = o.rl.trpo;
+  cmd.add_option("--trpo.hidden", t.hidden, "Hidden widths")->capture_default_str();
+  add_activation(cmd, "--trpo.activation", t.activation);
+  cmd.add_option("--trpo.gamma", t.gamma, "Discount")->capture_default_str();
+  cmd.add_option("--trpo.lambda", t.lambda, "GAE lambda")->capture_default_str();
+  cmd.add_option("--trpo.max-kl", t.max_kl, "Trust region")->capture_default_str();
+  cmd.add_option("--trpo.damping", t.damping, "Fisher damping")->capture_default_str();
+  cmd.add_option("--trpo.cg-iters", t.cg_iters, "Conjugate-gradient iterations")->capture_default_str();
+  cmd.add_option("--trpo.entropy-coef", t.entropy_coef, "Entropy bonus")->capture_default_str();
+  cmd.add_option("--trpo.value-lr", t.value_lr, "Value learning rate")->capture_default_str();
+  cmd.add_option("--trpo.log-std-init", t.log_std_init, "Initial log-std")->capture_default_str();
+  cmd.add_option("--trpo.batch-size", t.batch_size, "Minimum rows per update")->capture_default_str();
+  cmd.add_option("--trpo.fisher-damping-bug", t.fisher_damping_bug,
+                 "true: the reference's Fisher damping on N*d_a entries (reference_spec 10); "
+                 "false: the corrected form")
+      ->capture_default_str();
+
+  auto& p = o.rl.ppo;
+  cmd.add_option("--ppo.hidden", p.hidden, "Hidden widths")->capture_default_str();
+  add_activation(cmd, "--ppo.activation", p.activation);
+  cmd.add_option("--ppo.gamma", p.gamma, "Discount")->capture_default_str();
+  cmd.add_option("--ppo.lambda", p.lambda, "GAE lambda")->capture_default_str();
+  cmd.add_option("--ppo.epochs", p.epochs, "Full-batch epochs")->capture_default_str();
+  cmd.add_option("--ppo.clip", p.clip, "Ratio clip")->capture_default_str();
+  cmd.add_option("--ppo.target-kl", p.target_kl, "KL early stop at 1.5x this")->capture_default_str();
+  cmd.add_option("--ppo.entropy-coef", p.entropy_coef, "Entropy bonus")->capture_default_str();
+  cmd.add_option("--ppo.policy-lr", p.policy_lr, "Policy learning rate")->capture_default_str();
+  cmd.add_option("--ppo.value-lr", p.value_lr, "Value learning rate")->capture_default_str();
+  cmd.add_option("--ppo.batch-size", p.batch_size, "Minimum rows per update")->capture_default_str();
+
+  auto& s = o.rl.sac;
+  cmd.add_option("--sac.hidden", s.hidden, "Hidden widths")->capture_default_str();
+  add_activation(cmd, "--sac.activation", s.activation);
+  cmd.add_option("--sac.gamma", s.gamma, "Discount")->capture_default_str();
+  cmd.add_option("--sac.tau", s.tau, "Target smoothing")->capture_default_str();
+  cmd.add_option("--sac.batch-size", s.batch_size, "Minibatch rows")->capture_default_str();
+  cmd.add_option("--sac.actor-lr", s.actor_lr, "Actor learning rate")->capture_default_str();
+  cmd.add_option("--sac.critic-lr", s.critic_lr, "Critic learning rate")->capture_default_str();
+  cmd.add_option("--sac.alpha-lr", s.alpha_lr, "Temperature learning rate")->capture_default_str();
+  cmd.add_option("--sac.learn-alpha", s.learn_alpha, "Learn the temperature")->capture_default_str();
+  cmd.add_option("--sac.antithetic", s.antithetic, "Antithetic action sampling")->capture_default_str();
+  cmd.add_option("--sac.random-steps", s.random_steps, "Uniform random actions for the first steps")
+      ->capture_default_str();
+  cmd.add_option("--sac.update-after", s.update_after, "First update at this step")->capture_default_str();
+}
+
+void finalize_train_options(TrainOptions& o) {
+  const bool on_policy = o.algo != "sac";
+  o.loop.steps = o.steps > 0 ? o.steps : (on_policy ? 5000000 : 1000000);
+  o.loop.random_steps = on_policy ? 0 : o.rl.sac.random_steps;
+  o.loop.update_after = on_policy ? 0 : o.rl.sac.update_after;
+}
+
+}  // namespace vild::cli

@@ -1,0 +1,41 @@
+// tools/cli/train_options.h: the options of `vild train` (shared with `vild eval`)
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "algorithms/rl/factory.h"
+#include "vild/train_loop.h"
+
+namespace CLI {
+class App;
+}
+
+namespace vild::cli {
+
+struct TrainOptions {
+  TrainConfig loop;
+  std::string algo = "sac";
+  std::string out;
+  std::string resume;
+  int torch_threads = 1;
+  int64_t steps = 0;  // 0 = the reference's default for the algorithm (5M on-policy, 1M SAC)
+  algo::RlConfigs rl;
+};
+
+/// a finished or interrupted run: its options and its trainer with the checkpoint's weights
+struct LoadedRun {
+  std::shared_ptr<TrainOptions> options;
+  std::unique_ptr<RlTrainer> trainer;
+  int64_t steps = 0;
+  std::string checkpoint;
+};
+/// loads `<run>/config.toml` and the trainer of a checkpoint (a run dir or <run>/checkpoints/latest.pt)
+LoadedRun load_run(const std::string& checkpoint);
+
+/// registers every option of TrainOptions on `cmd` (trainer options as --trpo.*, --ppo.*, --sac.*)
+void add_train_options(CLI::App& cmd, TrainOptions& o);
+/// fills derived values (default steps, SAC warm-up into the loop) and validates
+void finalize_train_options(TrainOptions& o);
+
+}  // namespace vild::cli
