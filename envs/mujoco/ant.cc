@@ -21,13 +21,7 @@ class Ant final : public MujocoEnv {
 
  protected:
   void reset_impl(NumpyRandom& rng, double* obs) override {
-    reset_data();
-    const mjModel* m = model();
-    double qpos[kNq], qvel[kNv];
-    // qpos0 + U(-0.1, 0.1)^15 (quaternion too; mj_forward normalises it), then 0.1 * N(0,1)^14
-    for (int i = 0; i < kNq; ++i) qpos[i] = m->qpos0[i] + rng.uniform(-0.1, 0.1);
-    for (int i = 0; i < kNv; ++i) qvel[i] = 0.1 * rng.randn();
-    set_state(qpos, qvel);
+    reset_perturbed(rng, 0.1, VelocityNoise::kNormal, 0.1);
     observe(obs);
   }
 
@@ -38,8 +32,7 @@ class Ant final : public MujocoEnv {
     StepResult r;
     r.unstable = !do_simulation(action);
     const double x_after = body_xpos(torso_)[0];
-    double ctrl_cost = 0.0;
-    for (int i = 0; i < kNu; ++i) ctrl_cost += static_cast<double>(action[i]) * action[i];
+    const double ctrl_cost = squared_norm(action, kNu);
     double contact_cost = 0.0;
     for (int i = 0; i < 6 * kNbody; ++i) {
       const double c = std::clamp(d->cfrc_ext[i], -1.0, 1.0);

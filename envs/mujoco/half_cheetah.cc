@@ -29,13 +29,7 @@ class HalfCheetah final : public MujocoEnv {
 
  protected:
   void reset_impl(NumpyRandom& rng, double* obs) override {
-    reset_data();
-    const mjModel* m = model();
-    double qpos[9], qvel[9];
-    // qpos0 + U(-0.1, 0.1)^9, then 0.1 * N(0, 1)^9 (gym draw order)
-    for (int i = 0; i < 9; ++i) qpos[i] = m->qpos0[i] + rng.uniform(-0.1, 0.1);
-    for (int i = 0; i < 9; ++i) qvel[i] = 0.1 * rng.randn();
-    set_state(qpos, qvel);
+    reset_perturbed(rng, 0.1, VelocityNoise::kNormal, 0.1);
     observe(obs);
   }
 
@@ -44,8 +38,7 @@ class HalfCheetah final : public MujocoEnv {
     StepResult r;
     r.unstable = !do_simulation(action);
     const double x_after = data()->qpos[0];
-    double ctrl_cost = 0.0;
-    for (int i = 0; i < 6; ++i) ctrl_cost += static_cast<double>(action[i]) * action[i];
+    const double ctrl_cost = squared_norm(action, 6);
     r.reward = (x_after - x_before) / spec().dt - 0.1 * ctrl_cost;
     observe(obs);
     return r;

@@ -17,13 +17,7 @@ class Hopper final : public MujocoEnv {
 
  protected:
   void reset_impl(NumpyRandom& rng, double* obs) override {
-    reset_data();
-    const mjModel* m = model();
-    double qpos[kNq], qvel[kNv];
-    // qpos0 + U(-0.005, 0.005)^6, then qvel U(-0.005, 0.005)^6
-    for (int i = 0; i < kNq; ++i) qpos[i] = m->qpos0[i] + rng.uniform(-0.005, 0.005);
-    for (int i = 0; i < kNv; ++i) qvel[i] = rng.uniform(-0.005, 0.005);
-    set_state(qpos, qvel);
+    reset_perturbed(rng, 0.005, VelocityNoise::kUniform, 0.005);
     observe(obs);
   }
 
@@ -32,8 +26,7 @@ class Hopper final : public MujocoEnv {
     const double x_before = d->qpos[0];
     StepResult r;
     r.unstable = !do_simulation(action);
-    double ctrl_cost = 0.0;
-    for (int i = 0; i < kNu; ++i) ctrl_cost += static_cast<double>(action[i]) * action[i];
+    const double ctrl_cost = squared_norm(action, kNu);
     const double dt = model()->opt.timestep * frame_skip();
     r.reward = (d->qpos[0] - x_before) / dt + 1.0 - 1e-3 * ctrl_cost;
     // alive unless the state is finite, |qpos[2:], qvel| < 100, height > 0.7 and |pitch| < 0.2

@@ -18,12 +18,7 @@ class InvertedPendulum final : public MujocoEnv {
 
  protected:
   void reset_impl(NumpyRandom& rng, double* obs) override {
-    reset_data();
-    const mjModel* m = model();
-    double qpos[kNq], qvel[kNv];
-    for (int i = 0; i < kNq; ++i) qpos[i] = m->qpos0[i] + rng.uniform(-0.01, 0.01);
-    for (int i = 0; i < kNv; ++i) qvel[i] = rng.uniform(-0.01, 0.01);
-    set_state(qpos, qvel);
+    reset_perturbed(rng, 0.01, VelocityNoise::kUniform, 0.01);
     observe(obs);
   }
 

@@ -214,6 +214,27 @@ MujocoEnv::~MujocoEnv() {
 
 void MujocoEnv::reset_data() { mj_resetData(model_.get(), data_); }
 
+void MujocoEnv::reset_perturbed(NumpyRandom& rng, double qpos_noise, VelocityNoise kind,
+                                double qvel_noise) {
+  reset_data();
+  const mjModel* m = model_.get();
+  std::vector<double>& qpos = reset_qpos_;
+  std::vector<double>& qvel = reset_qvel_;
+  qpos.resize(static_cast<size_t>(m->nq));
+  qvel.resize(static_cast<size_t>(m->nv));
+  for (int i = 0; i < m->nq; ++i) qpos[i] = m->qpos0[i] + rng.uniform(-qpos_noise, qpos_noise);
+  for (int i = 0; i < m->nv; ++i)
+    qvel[i] = kind == VelocityNoise::kUniform ? rng.uniform(-qvel_noise, qvel_noise)
+                                              : qvel_noise * rng.randn();
+  set_state(qpos.data(), qvel.data());
+}
+
+double MujocoEnv::squared_norm(const float* a, int n) {
+  double s = 0.0;
+  for (int i = 0; i < n; ++i) s += static_cast<double>(a[i]) * a[i];
+  return s;
+}
+
 void MujocoEnv::set_state(const double* qpos, const double* qvel) {
   const mjModel* m = model_.get();
   std::memcpy(data_->qpos, qpos, sizeof(mjtNum) * static_cast<size_t>(m->nq));

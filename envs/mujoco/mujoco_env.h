@@ -8,6 +8,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <mujoco/mujoco.h>
 
@@ -68,6 +69,14 @@ class MujocoEnv : public Env {
   bool do_simulation(const float* action);
   /// called by reset_impl of subclasses after they have drawn the noise: mj_resetData first
   void reset_data();
+  /// how gym's reset_model perturbs the initial velocity
+  enum class VelocityNoise { kUniform, kNormal };
+  /// gym's common reset_model: mj_resetData, qpos = qpos0 + U(-qpos_noise, qpos_noise)^nq, then
+  /// qvel = U(-qvel_noise, qvel_noise)^nv (kUniform) or qvel_noise * N(0, 1)^nv (kNormal), drawn
+  /// in that order, then set_state
+  void reset_perturbed(NumpyRandom& rng, double qpos_noise, VelocityNoise kind, double qvel_noise);
+  /// sum of squares of n action entries (the control costs)
+  static double squared_norm(const float* a, int n);
   /// the contact-force variant in use
   CfrcVariant cfrc_variant() const { return cfrc_; }
   int frame_skip() const { return frame_skip_; }
@@ -79,6 +88,7 @@ class MujocoEnv : public Env {
   mjData* data_ = nullptr;
   int frame_skip_;
   CfrcVariant cfrc_;
+  std::vector<double> reset_qpos_, reset_qvel_;  // reused by reset_perturbed
 };
 
 /// parse the "cfrc" env option: "A", "B" or the given default

@@ -46,8 +46,7 @@ class Reacher final : public MujocoEnv {
     const double* target = body_xpos(target_);
     double dist2 = 0.0;
     for (int k = 0; k < 3; ++k) dist2 += (tip[k] - target[k]) * (tip[k] - target[k]);
-    double ctrl = 0.0;
-    for (int i = 0; i < kNu; ++i) ctrl += static_cast<double>(action[i]) * action[i];
+    const double ctrl = squared_norm(action, kNu);
     StepResult r;
     r.reward = -std::sqrt(dist2) - ctrl;
     r.unstable = !do_simulation(action);

@@ -14,13 +14,7 @@ class Swimmer final : public MujocoEnv {
 
  protected:
   void reset_impl(NumpyRandom& rng, double* obs) override {
-    reset_data();
-    const mjModel* m = model();
-    double qpos[kNq], qvel[kNv];
-    // qpos0 + U(-0.1, 0.1)^5, then qvel U(-0.1, 0.1)^5
-    for (int i = 0; i < kNq; ++i) qpos[i] = m->qpos0[i] + rng.uniform(-0.1, 0.1);
-    for (int i = 0; i < kNv; ++i) qvel[i] = rng.uniform(-0.1, 0.1);
-    set_state(qpos, qvel);
+    reset_perturbed(rng, 0.1, VelocityNoise::kUniform, 0.1);
     observe(obs);
   }
 
@@ -29,8 +23,7 @@ class Swimmer final : public MujocoEnv {
     const double x_before = d->qpos[0];
     StepResult r;
     r.unstable = !do_simulation(action);
-    double ctrl = 0.0;
-    for (int i = 0; i < kNu; ++i) ctrl += static_cast<double>(action[i]) * action[i];
+    const double ctrl = squared_norm(action, kNu);
     const double dt = model()->opt.timestep * frame_skip();
     r.reward = (d->qpos[0] - x_before) / dt - 1e-4 * ctrl;
     observe(obs);

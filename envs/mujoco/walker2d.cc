@@ -18,13 +18,7 @@ class Walker2d final : public MujocoEnv {
 
  protected:
   void reset_impl(NumpyRandom& rng, double* obs) override {
-    reset_data();
-    const mjModel* m = model();
-    double qpos[kNq], qvel[kNv];
-    // qpos0 + U(-0.005, 0.005)^9, then qvel U(-0.005, 0.005)^9
-    for (int i = 0; i < kNq; ++i) qpos[i] = m->qpos0[i] + rng.uniform(-0.005, 0.005);
-    for (int i = 0; i < kNv; ++i) qvel[i] = rng.uniform(-0.005, 0.005);
-    set_state(qpos, qvel);
+    reset_perturbed(rng, 0.005, VelocityNoise::kUniform, 0.005);
     observe(obs);
   }
 
@@ -33,8 +27,7 @@ class Walker2d final : public MujocoEnv {
     const double x_before = d->qpos[0];
     StepResult r;
     r.unstable = !do_simulation(action);
-    double ctrl_cost = 0.0;
-    for (int i = 0; i < kNu; ++i) ctrl_cost += static_cast<double>(action[i]) * action[i];
+    const double ctrl_cost = squared_norm(action, kNu);
     const double dt = model()->opt.timestep * frame_skip();
     r.reward = (d->qpos[0] - x_before) / dt + 1.0 - 1e-3 * ctrl_cost;
     // alive while 0.8 < height < 2 and -1 < pitch < 1 (no finiteness test in gym)
