@@ -132,7 +132,13 @@ struct TrainLoop::Impl {
   std::vector<double> recent_returns;  // training episodes since the last log line
   double last_train_return = std::nan("");
   double last_logged_step = -1;
-  std::unique_ptr<CsvLogger> csv;
+  std::unique_ptr<CsvLogger> csv, metrics_csv;
+  // trainer and reward-learner metrics averaged between two evaluations (metrics.csv); the
+  // columns are fixed by the first update
+  std::vector<std::string> metric_names;
+  std::vector<double> metric_sums;
+  int64_t metric_count = 0;
+  bool resumed = false;
   std::vector<std::string> learner_columns;
   std::string buffer_file;  // the buffer file the latest checkpoint refers to
 
@@ -212,6 +218,7 @@ struct TrainLoop::Impl {
         row.insert(row.end(), v.begin(), v.end());
       }
       csv->write(row);
+      write_metrics_row();
       last_logged_step = static_cast<double>(total_step);
     }
   }
@@ -282,6 +289,33 @@ struct TrainLoop::Impl {
     total_step += n;
   }
 
+  void accumulate(const Metrics& m) {
+    if (metric_names.empty() && !m.empty()) {
+      for (const auto& kv : m) metric_names.push_back(kv.first);
+      metric_sums.assign(metric_names.size(), 0.0);
+    }
+    if (m.size() != metric_names.size()) return;  // a differently shaped update (skip it)
+    for (size_t i = 0; i < m.size(); ++i) {
+      if (m[i].first != metric_names[i]) return;
+    }
+    for (size_t i = 0; i < m.size(); ++i) metric_sums[i] += m[i].second;
+    ++metric_count;
+  }
+
+  void write_metrics_row() {
+    if (metric_count == 0) return;
+    if (!metrics_csv) {
+      std::vector<std::string> cols = {"step", "updates_averaged"};
+      cols.insert(cols.end(), metric_names.begin(), metric_names.end());
+      metrics_csv = std::make_unique<CsvLogger>(rd.root + "/metrics.csv", cols, resumed);
+    }
+    std::vector<double> row = {static_cast<double>(total_step), static_cast<double>(metric_count)};
+    for (double v : metric_sums) row.push_back(v / static_cast<double>(metric_count));
+    metrics_csv->write(row);
+    std::fill(metric_sums.begin(), metric_sums.end(), 0.0);
+    metric_count = 0;
+  }
+
   void maybe_update() {
     if (trainer.on_policy()) {
       if (buffer->size() < trainer.batch_size()) return;
@@ -290,7 +324,7 @@ struct TrainLoop::Impl {
         for (int k = 0; k < learner->updates_per_rl_update(true); ++k)
           learner->update(all, trainer, total_step);
       }
-      trainer.update(*buffer, reward_fn());
+      accumulate(trainer.update(*buffer, reward_fn()));
       ++updates;
       buffer->clear();
     } else {
@@ -301,7 +335,7 @@ struct TrainLoop::Impl {
           for (int j = 0; j < learner->updates_per_rl_update(false); ++j)
             learner->update(b, trainer, total_step);
         }
-        trainer.update(*buffer, reward_fn());
+        accumulate(trainer.update(*buffer, reward_fn()));
         ++updates;
       }
     }
@@ -484,6 +518,7 @@ struct TrainLoop::Impl {
 
   TrainSummary run(bool resume) {
     rd.create();
+    resumed = resume;
     if (resume) {
       load_checkpoint();
       last_logged_step = last_csv_step(rd.progress_csv());
