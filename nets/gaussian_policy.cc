@@ -72,7 +72,10 @@ at::Tensor GaussianPolicyImpl::log_prob(const at::Tensor& obs, const at::Tensor&
   return gaussian_log_prob(act, p.mean, p.log_std);
 }
 
-at::Tensor GaussianPolicyImpl::greedy_action(const at::Tensor& obs) { return forward(obs).mean; }
+at::Tensor GaussianPolicyImpl::greedy_action(const at::Tensor& obs) {
+  ExactTanhGuard exact;  // the exported policy's arithmetic (nets/torchscript_export.cc)
+  return forward(obs).mean;
+}
 
 at::Tensor GaussianPolicyImpl::entropy(const at::Tensor& obs) {
   if (std_mode() == StdMode::kFree) return entropy().expand({obs.size(0)});

@@ -74,8 +74,15 @@ struct EigenTanh : public torch::autograd::Function<EigenTanh> {
 
 }  // namespace
 
+namespace {
+thread_local bool exact_tanh = false;
+}  // namespace
+
+ExactTanhGuard::ExactTanhGuard() : previous_(exact_tanh) { exact_tanh = true; }
+ExactTanhGuard::~ExactTanhGuard() { exact_tanh = previous_; }
+
 at::Tensor fast_tanh(const at::Tensor& x) {
-  if (x.scalar_type() != at::kFloat || !x.device().is_cpu() || x.numel() == 0) {
+  if (exact_tanh || x.scalar_type() != at::kFloat || !x.device().is_cpu() || x.numel() == 0) {
     return at::tanh(x);
   }
   if (c10::GradMode::is_enabled() && x.requires_grad()) return EigenTanh::apply(x);

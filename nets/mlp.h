@@ -23,6 +23,20 @@ std::string to_string(Activation act);
 /// tanh for float32 CPU tensors through a vectorised kernel (autograd-aware); at::tanh otherwise.
 /// Agrees with at::tanh to ~1e-7 (this libtorch build's at::tanh is scalar and ~20x slower).
 at::Tensor fast_tanh(const at::Tensor& x);
+
+/// While alive (on this thread), fast_tanh computes the exact at::tanh. The greedy action uses it,
+/// so evaluation gives bit-for-bit the actions of the exported TorchScript policy (which calls
+/// torch.tanh): in chaotic envs such as HalfCheetah a 1e-7 difference changes an episode.
+class ExactTanhGuard {
+ public:
+  ExactTanhGuard();
+  ~ExactTanhGuard();
+  ExactTanhGuard(const ExactTanhGuard&) = delete;
+  ExactTanhGuard& operator=(const ExactTanhGuard&) = delete;
+
+ private:
+  bool previous_;
+};
 /// applies the activation elementwise
 at::Tensor apply_activation(const at::Tensor& x, Activation act);
 

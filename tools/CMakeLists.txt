@@ -8,3 +8,10 @@ add_executable(vild vild_main.cc)
 target_link_libraries(vild PRIVATE vild_cli)
 set_target_properties(vild PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 vild_set_warnings(vild)
+
+# build/vild_deploy: runs a TorchScript policy of `vild export` with LibTorch and the envs only
+add_executable(vild_deploy deploy_example.cc)
+target_link_libraries(vild_deploy PRIVATE vild_envs ${TORCH_LIBRARIES})
+target_include_directories(vild_deploy PRIVATE ${VILD_SOURCE_ROOT})
+set_target_properties(vild_deploy PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+vild_set_warnings(vild_deploy)

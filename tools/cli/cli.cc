@@ -91,6 +91,7 @@ int run(int argc, char** argv) {
   add_train_command(app);
   add_eval_command(app);
   add_collect_command(app);
+  add_export_command(app);
   std::vector<std::string> args(argv + 1, argv + argc);
   try {
     if (!args.empty() && args[0] == "train") args = expand_train_config(args);

@@ -22,6 +22,7 @@ void add_bench_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_collect_command(CLI::App& app);
+void add_export_command(CLI::App& app);
 /// `vild bench rl` (tools/cli/bench_rl.cc)
 void add_bench_rl_command(CLI::App& bench);
 

@@ -1,0 +1,176 @@
+#include "nets/torchscript_export.h"
+
+#include <torch/csrc/jit/frontend/resolver.h>
+#include <torch/csrc/jit/frontend/sugared_value.h>
+#include <torch/script.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "nets/gaussian.h"
+#include "vild/error.h"
+#include "vild/version.h"
+
+namespace vild::nets {
+
+namespace {
+
+std::string join_floats(const std::vector<float>& xs) {
+  std::ostringstream os;
+  for (size_t i = 0; i < xs.size(); ++i) os << (i ? ", " : "") << xs[i];
+  return os.str();
+}
+
+void check_info(const GaussianPolicyImpl& g, const PolicyExportInfo& info) {
+  const auto ad = static_cast<size_t>(g.act_dim());
+  VILD_CHECK(info.act_low.size() == ad && info.act_high.size() == ad,
+             "export_policy: the action bounds have ", info.act_low.size(), " (low) and ",
+             info.act_high.size(), " (high) entries, expected act_dim = ", ad,
+             " each (pass the bounds of the env the policy was trained on)");
+  for (size_t j = 0; j < ad; ++j) {
+    VILD_CHECK(std::isfinite(info.act_low[j]) && std::isfinite(info.act_high[j]) &&
+                   info.act_low[j] <= info.act_high[j],
+               "export_policy: action bound ", j, " is [", info.act_low[j], ", ", info.act_high[j],
+               "], expected finite bounds with low <= high (low = [", join_floats(info.act_low),
+               "], high = [", join_floats(info.act_high), "])");
+  }
+  VILD_CHECK(!info.env_id.empty(), "export_policy: env_id is empty, expected the gym id the "
+                                   "policy was trained on (set PolicyExportInfo::env_id)");
+}
+
+// the native resolver (torch.* ops) plus `Exception`, which TorchScript otherwise only knows
+// through Python's resolver; the saved code refers to prim::RaiseException, so loading needs
+// nothing special
+struct ExportResolver : torch::jit::Resolver {
+  std::shared_ptr<torch::jit::SugaredValue> resolveValue(const std::string& name,
+                                                         torch::jit::GraphFunction& m,
+                                                         const torch::jit::SourceRange& loc) override {
+    if (name == "Exception") return std::make_shared<torch::jit::ExceptionValue>("Exception");
+    return torch::jit::nativeResolver()->resolveValue(name, m, loc);
+  }
+  c10::TypePtr resolveType(const std::string& name, const torch::jit::SourceRange& loc) override {
+    return torch::jit::nativeResolver()->resolveType(name, loc);
+  }
+};
+
+at::Tensor copy_of(const at::Tensor& t) {
+  return t.detach().to(at::kFloat).contiguous().clone();
+}
+
+// the TorchScript source: the trunk is unrolled (one line per hidden layer)
+std::string script_source(const GaussianPolicyImpl& g, bool squashed) {
+  const bool free_std = g.std_mode() == StdMode::kFree;
+  const char* act = g.activation() == Activation::kTanh ? "torch.tanh" : "torch.relu";
+  std::ostringstream s;
+  s << "def _check(self, obs: Tensor) -> Tensor:\n"
+       "    if obs.dim() != 1 and obs.dim() != 2:\n"
+       "        raise Exception(\"vild policy: observations must be [obs_dim] or [B, obs_dim] with "
+       "obs_dim = \" + str(self.obs_dim) + \", got a tensor with \" + str(obs.dim()) + \" dims\")\n"
+       "    if obs.size(-1) != self.obs_dim:\n"
+       "        raise Exception(\"vild policy: observation size \" + str(obs.size(-1)) + \" does not "
+       "match obs_dim = \" + str(self.obs_dim) + \" of \" + self.env_id + \" (pass the env's raw "
+       "observation, [obs_dim] or [B, obs_dim])\")\n"
+       "    return obs.type_as(self.scale)\n\n";
+  s << "def _params(self, obs: Tensor) -> Tuple[Tensor, Tensor]:\n"
+       "    h = self._check(obs)\n";
+  for (size_t i = 0; i < g.hidden_layers().size(); ++i)
+    s << "    h = " << act << "(torch.linear(h, self.l" << i << "_weight, self.l" << i
+      << "_bias))\n";
+  s << "    mean = torch.tanh(torch.linear(h, self.mean_weight, self.mean_bias))\n";
+  if (free_std)
+    s << "    log_std = torch.clamp(self.log_std, " << kLogStdMin << ", " << kLogStdMax
+      << ").expand_as(mean)\n";
+  else
+    s << "    log_std = torch.clamp(torch.linear(h, self.log_std_weight, self.log_std_bias), "
+      << kLogStdMin << ", " << kLogStdMax << ")\n";
+  s << "    return mean, log_std\n\n";
+  s << "def _to_env(self, a: Tensor) -> Tensor:\n"
+       "    return torch.minimum(torch.maximum(self.offset + self.scale * a, self.low), "
+       "self.high)\n\n";
+  s << "def forward(self, obs: Tensor) -> Tensor:\n"
+       "    mean, log_std = self._params(obs)\n";
+  s << (squashed ? "    return self._to_env(torch.tanh(mean))\n\n"
+                 : "    return self._to_env(mean)\n\n");
+  s << "def sample(self, obs: Tensor) -> Tensor:\n"
+       "    mean, log_std = self._params(obs)\n"
+       "    raw = mean + torch.exp(log_std) * torch.randn_like(mean)\n";
+  s << (squashed ? "    return self._to_env(torch.tanh(raw))\n"
+                 : "    return self._to_env(raw)\n");
+  return s.str();
+}
+
+torch::jit::Module build(const GaussianPolicyImpl& g, bool squashed, const PolicyExportInfo& info) {
+  check_info(g, info);
+  c10::NoGradGuard no_grad;
+  torch::jit::Module m("vild.ExportedPolicy");
+  const auto& layers = g.hidden_layers();
+  for (size_t i = 0; i < layers.size(); ++i) {
+    m.register_parameter("l" + std::to_string(i) + "_weight", copy_of(layers[i]->weight), false);
+    m.register_parameter("l" + std::to_string(i) + "_bias", copy_of(layers[i]->bias), false);
+  }
+  m.register_parameter("mean_weight", copy_of(g.mean_head()->weight), false);
+  m.register_parameter("mean_bias", copy_of(g.mean_head()->bias), false);
+  if (g.std_mode() == StdMode::kFree) {
+    m.register_parameter("log_std", copy_of(g.log_std_parameter()), false);
+  } else {
+    m.register_parameter("log_std_weight", copy_of(g.log_std_head()->weight), false);
+    m.register_parameter("log_std_bias", copy_of(g.log_std_head()->bias), false);
+  }
+  // scale and offset exactly as ActionScaler computes them (float arithmetic)
+  const size_t ad = info.act_low.size();
+  std::vector<float> scale(ad), offset(ad);
+  for (size_t j = 0; j < ad; ++j) {
+    scale[j] = 0.5f * (info.act_high[j] - info.act_low[j]);
+    offset[j] = 0.5f * (info.act_high[j] + info.act_low[j]);
+  }
+  auto vec = [](const std::vector<float>& v) {
+    return at::tensor(at::ArrayRef<float>(v), at::TensorOptions().dtype(at::kFloat)).clone();
+  };
+  m.register_buffer("scale", vec(scale));
+  m.register_buffer("offset", vec(offset));
+  m.register_buffer("low", vec(info.act_low));
+  m.register_buffer("high", vec(info.act_high));
+  auto floats = [](const std::vector<float>& v) {
+    c10::List<double> l;
+    for (float x : v) l.push_back(static_cast<double>(x));
+    return l;
+  };
+  m.register_attribute("env_id", c10::StringType::get(), info.env_id);
+  m.register_attribute("obs_dim", c10::IntType::get(), g.obs_dim());
+  m.register_attribute("act_dim", c10::IntType::get(), g.act_dim());
+  m.register_attribute("act_low", c10::ListType::ofFloats(), floats(info.act_low));
+  m.register_attribute("act_high", c10::ListType::ofFloats(), floats(info.act_high));
+  m.register_attribute("algorithm", c10::StringType::get(), info.algorithm);
+  m.register_attribute("method", c10::StringType::get(), info.method);
+  m.register_attribute("training_steps", c10::IntType::get(), info.training_steps);
+  m.register_attribute("vild_version", c10::StringType::get(), vild::version());
+  m.define(script_source(g, squashed), std::make_shared<ExportResolver>());
+  m.eval();
+  return m;
+}
+
+}  // namespace
+
+torch::jit::Module export_policy(const GaussianPolicy& policy, const PolicyExportInfo& info) {
+  VILD_CHECK(!policy.is_empty(), "export_policy: the GaussianPolicy holder is empty (nullptr), "
+                                 "expected a constructed policy");
+  return build(*policy, /*squashed=*/false, info);
+}
+
+torch::jit::Module export_policy(const TanhGaussianPolicy& policy, const PolicyExportInfo& info) {
+  VILD_CHECK(!policy.is_empty(), "export_policy: the TanhGaussianPolicy holder is empty "
+                                 "(nullptr), expected a constructed policy");
+  return build(*policy->gaussian(), /*squashed=*/true, info);
+}
+
+void save_exported_policy(const torch::jit::Module& module, const std::string& path) {
+  try {
+    module.save(path);
+  } catch (const std::exception& e) {
+    throw Error("cannot write the exported policy to '" + path + "': " +
+                std::string(e.what()).substr(0, 300) +
+                " (expected a writable file path, e.g. policy.pt; create its directory first)");
+  }
+}
+
+}  // namespace vild::nets
