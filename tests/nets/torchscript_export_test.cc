@@ -72,7 +72,7 @@ void expect_matches(torch::jit::Module& m, const std::function<at::Tensor(at::Te
     at::Tensor ref = reference_env_action(greedy(obs), info);
     at::Tensor out = run(m, obs);
     ASSERT_EQ(out.sizes(), ref.sizes()) << "batch " << b;
-    EXPECT_LE((out - ref).abs().max().item<float>(), 1e-5) << "batch " << b;
+    EXPECT_LE((out - ref).abs().max().item<float>(), 1e-6) << "batch " << b;
     EXPECT_LE(out.max().item<float>(), info.act_high[0]);
     EXPECT_GE(out.min().item<float>(), info.act_low[0]);
   }
@@ -81,9 +81,9 @@ void expect_matches(torch::jit::Module& m, const std::function<at::Tensor(at::Te
   at::Tensor out = run(m, one);
   ASSERT_EQ(out.dim(), 1);
   ASSERT_EQ(out.size(0), static_cast<int64_t>(info.act_low.size()));
-  EXPECT_LE((out - ref).abs().max().item<float>(), 1e-5);
+  EXPECT_LE((out - ref).abs().max().item<float>(), 1e-6);
   // float64 observations are accepted (converted to float32)
-  EXPECT_LE((run(m, one.to(at::kDouble)) - ref).abs().max().item<float>(), 1e-5);
+  EXPECT_LE((run(m, one.to(at::kDouble)) - ref).abs().max().item<float>(), 1e-6);
 }
 
 std::string temp_file(const std::string& name) {
@@ -197,7 +197,7 @@ TEST_F(TorchScriptExportTest, TanhActivationTrunkAndAsymmetricBounds) {
   at::Tensor obs = at::randn({9, 4});
   c10::NoGradGuard ng;
   at::Tensor ref = reference_env_action(p->greedy_action(obs), info);
-  EXPECT_LE((run(m, obs) - ref).abs().max().item<float>(), 1e-5);
+  EXPECT_LE((run(m, obs) - ref).abs().max().item<float>(), 1e-6);
 }
 
 TEST_F(TorchScriptExportTest, SampleIsStochasticWithinBoundsAndCentredOnMean) {

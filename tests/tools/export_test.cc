@@ -144,15 +144,40 @@ TEST_F(ExportTest, DeployReturnsMatchEval) {
   ASSERT_EQ(dp.exit_code, 0) << dp.output;
   const Json je = Json::parse(ev.output), jd = Json::parse(dp.output);
   const double me = je.at("mean_return").as_number(), md = jd.at("mean_return").as_number();
-  // the exported module uses torch.tanh where the library uses fast_tanh (~1e-7 apart): the
-  // returns agree to far below one reward unit over a 200-step episode
-  EXPECT_NEAR(md, me, 1e-3 * std::max(1.0, std::abs(me))) << ev.output << "\n" << dp.output;
+  // the greedy action computes exactly what the exported module computes (nets::ExactTanhGuard),
+  // so the returns agree to the printed precision
+  EXPECT_NEAR(md, me, 1e-6 * std::max(1.0, std::abs(me))) << ev.output << "\n" << dp.output;
   const auto& re = je.at("returns").as_array();
   const auto& rd = jd.at("returns").as_array();
   ASSERT_EQ(re.size(), 3u);
   ASSERT_EQ(rd.size(), 3u);
   for (size_t i = 0; i < 3; ++i)
-    EXPECT_NEAR(rd[i].as_number(), re[i].as_number(), 1e-3 * std::max(1.0, std::abs(re[i].as_number())));
+    EXPECT_NEAR(rd[i].as_number(), re[i].as_number(), 1e-6 * std::max(1.0, std::abs(re[i].as_number())));
+}
+
+// TRPO and PPO runs (Gaussian policies) export and replay exactly too
+TEST(ExportOnPolicy, TrpoAndPpoRunsExportAndMatchEval) {
+  const std::string dir =
+      (fs::temp_directory_path() / ("vild_export_onpolicy_" + std::to_string(::getpid()))).string();
+  fs::remove_all(dir);
+  for (const std::string algo : {"trpo", "ppo"}) {
+    const std::string run = dir + "/" + algo, policy = dir + "/" + algo + ".pt";
+    const auto t = run_vild("train --env Pendulum-v0 --algo " + algo +
+                            " --steps 2000 --eval-every 1000 --eval-episodes 2 --seed 2 --quiet --out " + run);
+    ASSERT_EQ(t.exit_code, 0) << t.output;
+    const auto e = run_vild("export --checkpoint " + run + " --out " + policy + " --json");
+    ASSERT_EQ(e.exit_code, 0) << e.output;
+    EXPECT_EQ(Json::parse(e.output).at("algo").as_string(), algo);
+    const auto ev = run_vild("eval --checkpoint " + run + " --episodes 2 --seed 7 --json");
+    ASSERT_EQ(ev.exit_code, 0) << ev.output;
+    const auto dp = run_shell(std::string(VILD_BUILD_DIR) + "/vild_deploy --policy " + policy +
+                              " --episodes 2 --seed 7 --json 2>&1");
+    ASSERT_EQ(dp.exit_code, 0) << dp.output;
+    const double me = Json::parse(ev.output).at("mean_return").as_number();
+    const double md = Json::parse(dp.output).at("mean_return").as_number();
+    EXPECT_NEAR(md, me, 1e-6 * std::max(1.0, std::abs(me))) << algo;
+  }
+  fs::remove_all(dir);
 }
 
 TEST_F(ExportTest, Errors) {
