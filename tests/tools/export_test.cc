@@ -25,18 +25,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::run_vild;
 
-// runs a shell command, capturing stdout (and stderr when merge_stderr)
-test::CommandResult run_shell(const std::string& cmd) {
-  test::CommandResult r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  size_t n;
-  while ((n = fread(buf.data(), 1, buf.size(), p)) > 0) r.output.append(buf.data(), n);
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using test::run_shell;
 
 // one tiny trained SAC run and its export, shared by the tests of this file
 class ExportTest : public ::testing::Test {

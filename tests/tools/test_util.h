@@ -13,9 +13,8 @@ struct CommandResult {
   std::string output;  // stdout and stderr together
 };
 
-/// runs `build/vild <args>` and captures its output
-inline CommandResult run_vild(const std::string& args) {
-  const std::string cmd = std::string(VILD_BUILD_DIR) + "/vild " + args + " 2>&1";
+/// runs a shell command and captures its standard output
+inline CommandResult run_shell(const std::string& cmd) {
   CommandResult r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -25,6 +24,11 @@ inline CommandResult run_vild(const std::string& args) {
   const int status = pclose(p);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
+}
+
+/// runs `build/vild <args>` and captures its output (stdout and stderr together)
+inline CommandResult run_vild(const std::string& args) {
+  return run_shell(std::string(VILD_BUILD_DIR) + "/vild " + args + " 2>&1");
 }
 
 }  // namespace vild::test
