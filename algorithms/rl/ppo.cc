@@ -32,45 +32,22 @@ at::Tensor ppo_clip_loss(const at::Tensor& log_prob, const at::Tensor& old_log_p
   return -at::min(ratio * advantages, g).mean();
 }
 
+namespace {
+const PpoConfig& validated(const PpoConfig& c) {
+  c.validate();
+  return c;
+}
+}  // namespace
+
 Ppo::Ppo(int obs_dim, int act_dim, const PpoConfig& config)
-    : config_(config), gen_(at::make_generator<at::CPUGeneratorImpl>(config.seed)) {
-  config_.validate();
-  policy_ = nets::GaussianPolicy(nets::GaussianPolicyOptions(obs_dim, act_dim)
-                                     .hidden(config_.hidden)
-                                     .activation(config_.activation)
-                                     .std_mode(nets::StdMode::kFree)
-                                     .log_std_init(config_.log_std_init));
-  value_ = nets::ValueNet(obs_dim, config_.hidden, config_.activation);
+    : GaussianOnPolicyTrainer(obs_dim, act_dim, validated(config).hidden, config.activation,
+                              config.log_std_init, config.value_lr, config.seed),
+      config_(config) {
   policy_optim_ = std::make_unique<torch::optim::Adam>(
       policy_->parameters(), torch::optim::AdamOptions(config_.policy_lr));
-  value_optim_ = std::make_unique<torch::optim::Adam>(value_->parameters(),
-                                                      torch::optim::AdamOptions(config_.value_lr));
 }
 
 Ppo::~Ppo() = default;
-
-at::Tensor Ppo::act(const at::Tensor& obs, bool deterministic) {
-  c10::NoGradGuard no_grad;
-  if (deterministic) return policy_->greedy_action(obs);
-  return policy_->sample(obs, gen_).action;
-}
-
-at::Tensor Ppo::log_prob(const at::Tensor& obs, const at::Tensor& act) {
-  c10::NoGradGuard no_grad;
-  return policy_->log_prob(obs, act);
-}
-
-Metrics Ppo::update(ReplayBuffer& buffer, RewardFunction& reward) {
-  TransitionBatch batch = buffer.all();
-  VILD_CHECK(batch.size() >= 2, "Ppo::update: the buffer holds ", batch.size(),
-             " rows; an on-policy update needs at least 2 (collect batch_size() rows first)");
-  at::Tensor r;
-  {
-    c10::NoGradGuard no_grad;
-    r = reward.reward(batch);
-  }
-  return update_batch(batch, r);
-}
 
 Metrics Ppo::update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
   const at::Tensor obs = batch.obs.contiguous();
@@ -116,33 +93,17 @@ Metrics Ppo::update_batch(const TransitionBatch& batch, const at::Tensor& reward
 }
 
 void Ppo::save(torch::serialize::OutputArchive& archive) const {
-  torch::serialize::OutputArchive policy, value, popt, vopt;
-  policy_->save(policy);
-  value_->save(value);
+  save_common(archive);
+  torch::serialize::OutputArchive popt;
   policy_optim_->save(popt);
-  value_optim_->save(vopt);
-  archive.write("policy", policy);
-  archive.write("value", value);
   archive.write("policy_optim", popt);
-  archive.write("value_optim", vopt);
-  archive.write("rng", gen_.get_state());
-  write_scalar(archive, "updates", static_cast<double>(updates_));
 }
 
 void Ppo::load(torch::serialize::InputArchive& archive) {
-  torch::serialize::InputArchive policy, value, popt, vopt;
-  archive.read("policy", policy);
-  archive.read("value", value);
+  load_common(archive);
+  torch::serialize::InputArchive popt;
   archive.read("policy_optim", popt);
-  archive.read("value_optim", vopt);
-  policy_->load(policy);
-  value_->load(value);
   policy_optim_->load(popt);
-  value_optim_->load(vopt);
-  at::Tensor rng;
-  archive.read("rng", rng);
-  gen_.set_state(rng);
-  updates_ = static_cast<int64_t>(read_scalar(archive, "updates"));
 }
 
 }  // namespace vild::algo

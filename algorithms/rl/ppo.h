@@ -13,6 +13,7 @@
 #include "algorithms/rl/gae.h"
 #include "nets/gaussian_policy.h"
 #include "nets/value_net.h"
+#include "algorithms/rl/gaussian_on_policy.h"
 #include "vild/rl_trainer.h"
 
 namespace torch::optim {
@@ -46,37 +47,23 @@ struct PpoConfig {
 at::Tensor ppo_clip_loss(const at::Tensor& log_prob, const at::Tensor& old_log_prob,
                          const at::Tensor& advantages, double clip);
 
-class Ppo final : public RlTrainer {
+class Ppo final : public GaussianOnPolicyTrainer {
  public:
   Ppo(int obs_dim, int act_dim, const PpoConfig& config = {});
   ~Ppo() override;
 
   std::string name() const override { return "ppo"; }
-  bool on_policy() const override { return true; }
   int64_t batch_size() const override { return config_.batch_size; }
-  at::Tensor act(const at::Tensor& obs, bool deterministic) override;
-  /// one update on buffer.all() (time order, whole episodes); does not clear the buffer
-  Metrics update(ReplayBuffer& buffer, RewardFunction& reward) override;
-  Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards);
+  Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards) override;
   double entropy_coef() const override { return config_.entropy_coef; }
-  at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) override;
-  void seed_sampler(uint64_t seed) override { gen_.set_current_seed(seed); }
   void save(torch::serialize::OutputArchive& archive) const override;
   void load(torch::serialize::InputArchive& archive) override;
 
-  nets::GaussianPolicy& policy() { return policy_; }
-  nets::ValueNet& value() { return value_; }
   const PpoConfig& config() const { return config_; }
-  int64_t num_updates() const { return updates_; }
-  at::Generator& generator() { return gen_; }
 
  private:
   PpoConfig config_;
-  nets::GaussianPolicy policy_{nullptr};
-  nets::ValueNet value_{nullptr};
-  std::unique_ptr<torch::optim::Adam> policy_optim_, value_optim_;
-  at::Generator gen_;
-  int64_t updates_ = 0;
+  std::unique_ptr<torch::optim::Adam> policy_optim_;
 };
 
 }  // namespace vild::algo

@@ -241,44 +241,20 @@ at::Tensor gaussian_kl(const at::Tensor& old_mean, const at::Tensor& old_log_std
 
 // ---- the trainer ----
 
-Trpo::Trpo(int obs_dim, int act_dim, const TrpoConfig& config)
-    : config_(config), gen_(at::make_generator<at::CPUGeneratorImpl>(config.seed)) {
-  config_.validate();
-  policy_ = nets::GaussianPolicy(nets::GaussianPolicyOptions(obs_dim, act_dim)
-                                     .hidden(config_.hidden)
-                                     .activation(config_.activation)
-                                     .std_mode(nets::StdMode::kFree)
-                                     .log_std_init(config_.log_std_init));
-  value_ = nets::ValueNet(obs_dim, config_.hidden, config_.activation);
-  // spec §3.2: only the value net has an optimiser
-  value_optim_ = std::make_unique<torch::optim::Adam>(value_->parameters(),
-                                                      torch::optim::AdamOptions(config_.value_lr));
+namespace {
+const TrpoConfig& validated(const TrpoConfig& c) {
+  c.validate();
+  return c;
 }
+}  // namespace
+
+// spec §3.2: only the value net has an optimiser
+Trpo::Trpo(int obs_dim, int act_dim, const TrpoConfig& config)
+    : GaussianOnPolicyTrainer(obs_dim, act_dim, validated(config).hidden, config.activation,
+                              config.log_std_init, config.value_lr, config.seed),
+      config_(config) {}
 
 Trpo::~Trpo() = default;
-
-at::Tensor Trpo::act(const at::Tensor& obs, bool deterministic) {
-  c10::NoGradGuard no_grad;
-  if (deterministic) return policy_->greedy_action(obs);
-  return policy_->sample(obs, gen_).action;
-}
-
-at::Tensor Trpo::log_prob(const at::Tensor& obs, const at::Tensor& act) {
-  c10::NoGradGuard no_grad;
-  return policy_->log_prob(obs, act);
-}
-
-Metrics Trpo::update(ReplayBuffer& buffer, RewardFunction& reward) {
-  TransitionBatch batch = buffer.all();
-  VILD_CHECK(batch.size() >= 2, "Trpo::update: the buffer holds ", batch.size(),
-             " rows; an on-policy update needs at least 2 (collect batch_size() rows first)");
-  at::Tensor r;
-  {
-    c10::NoGradGuard no_grad;
-    r = reward.reward(batch);
-  }
-  return update_batch(batch, r);
-}
 
 Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
   const at::Tensor obs = batch.obs.contiguous();
@@ -410,31 +386,8 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
           {"time/update_ms", ms_since(t_start)}};
 }
 
-void Trpo::save(torch::serialize::OutputArchive& archive) const {
-  torch::serialize::OutputArchive policy, value, optim;
-  policy_->save(policy);
-  value_->save(value);
-  value_optim_->save(optim);
-  archive.write("policy", policy);
-  archive.write("value", value);
-  archive.write("value_optim", optim);
-  archive.write("rng", gen_.get_state());
-  write_scalar(archive, "updates", static_cast<double>(updates_));
-}
+void Trpo::save(torch::serialize::OutputArchive& archive) const { save_common(archive); }
 
-void Trpo::load(torch::serialize::InputArchive& archive) {
-  torch::serialize::InputArchive policy, value, optim;
-  archive.read("policy", policy);
-  archive.read("value", value);
-  archive.read("value_optim", optim);
-  policy_->load(policy);
-  value_->load(value);
-  value_optim_->load(optim);
-  at::Tensor rng;
-  archive.read("rng", rng);
-
-  gen_.set_state(rng);
-  updates_ = static_cast<int64_t>(read_scalar(archive, "updates"));
-}
+void Trpo::load(torch::serialize::InputArchive& archive) { load_common(archive); }
 
 }  // namespace vild::algo

@@ -17,6 +17,7 @@
 #include "algorithms/rl/gae.h"
 #include "nets/gaussian_policy.h"
 #include "nets/value_net.h"
+#include "algorithms/rl/gaussian_on_policy.h"
 #include "vild/rl_trainer.h"
 
 namespace torch::optim {
@@ -145,39 +146,22 @@ at::Tensor gaussian_kl(const at::Tensor& old_mean, const at::Tensor& old_log_std
 
 // ---- the trainer ----
 
-class Trpo final : public RlTrainer {
+class Trpo final : public GaussianOnPolicyTrainer {
  public:
   Trpo(int obs_dim, int act_dim, const TrpoConfig& config = {});
   ~Trpo() override;
 
   std::string name() const override { return "trpo"; }
-  bool on_policy() const override { return true; }
   int64_t batch_size() const override { return config_.batch_size; }
-  at::Tensor act(const at::Tensor& obs, bool deterministic) override;
-  /// one update on buffer.all() (time order, whole episodes); does not clear the buffer
-  Metrics update(ReplayBuffer& buffer, RewardFunction& reward) override;
-  /// the same on an explicit batch (rewards [N] already relabelled)
-  Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards);
+  Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards) override;
   double entropy_coef() const override { return config_.entropy_coef; }
-  at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) override;
-  void seed_sampler(uint64_t seed) override { gen_.set_current_seed(seed); }
   void save(torch::serialize::OutputArchive& archive) const override;
   void load(torch::serialize::InputArchive& archive) override;
 
-  nets::GaussianPolicy& policy() { return policy_; }
-  nets::ValueNet& value() { return value_; }
   const TrpoConfig& config() const { return config_; }
-  int64_t num_updates() const { return updates_; }
-  /// the trainer's random stream (minibatch shuffles, action noise)
-  at::Generator& generator() { return gen_; }
 
  private:
   TrpoConfig config_;
-  nets::GaussianPolicy policy_{nullptr};
-  nets::ValueNet value_{nullptr};
-  std::unique_ptr<torch::optim::Adam> value_optim_;
-  at::Generator gen_;
-  int64_t updates_ = 0;
 };
 
 }  // namespace vild::algo

@@ -1,9 +1,9 @@
-// the `heuristic` rollout policy: gym's hand-written controllers (Box2D envs), one per env
-#include <vector>
-
+// the `heuristic` rollout policy: gym's hand-written controllers (Box2D envs), one per env, the
+// same experts `vild collect --expert heuristic` uses
 #include "envs/box2d/heuristics.h"
 #include "tools/cli/cli.h"
 #include "tools/cli/rollout.h"
+#include "vild/collect.h"
 
 namespace vild::cli {
 
@@ -11,21 +11,20 @@ namespace {
 
 class HeuristicPolicy final : public SimplePolicy {
  public:
-  HeuristicPolicy(const envs::EnvSpec& spec, int n) : spec_(spec) {
-    for (int i = 0; i < n; ++i) ctrls_.push_back(envs::make_heuristic(spec.id));
-  }
+  HeuristicPolicy(const envs::EnvSpec& spec, int n)
+      : spec_(spec), n_(n), expert_(make_heuristic_expert(spec.id, n)) {}
   void reset_all() override {
-    for (auto& c : ctrls_) c->reset();
+    for (int i = 0; i < n_; ++i) expert_->reset_env(i);
   }
-  void reset(int env) override { ctrls_[static_cast<size_t>(env)]->reset(); }
+  void reset(int env) override { expert_->reset_env(env); }
   void act(const float* obs, float* actions) override {
-    for (size_t i = 0; i < ctrls_.size(); ++i)
-      ctrls_[i]->act(obs + i * spec_.obs_dim, actions + i * spec_.act_dim);
+    expert_->act(obs, n_, spec_.obs_dim, spec_.act_dim, actions);
   }
 
  private:
   envs::EnvSpec spec_;
-  std::vector<std::unique_ptr<envs::HeuristicController>> ctrls_;
+  int n_;
+  std::unique_ptr<ExpertPolicy> expert_;
 };
 
 }  // namespace
