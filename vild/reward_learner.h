@@ -38,12 +38,19 @@ class RewardLearner {
   virtual RewardFunction& reward_function() = 0;
   /// optional perturbation of the executed actions [N, act_dim] in place (VILD's Sigma_k)
   virtual void perturb_executed_actions(at::Tensor& /*actions*/) {}
+  /// InfoGAIL (spec §2.4 step 3, §4.8): K > 0 latent contexts. The loop then draws one context
+  /// c ~ Uniform{0..K-1} per training episode, appends its one-hot to the observations the
+  /// policy, the buffer (obs and next_obs) and the learner see, stores c in TransitionBatch::ids,
+  /// and evaluates every context. 0: no contexts.
+  virtual int context_dim() const { return 0; }
 
   /// extra progress.csv columns and their current values (e.g. VILD's cov_k0, cov_k1, ...)
   virtual std::vector<std::string> progress_columns() const { return {}; }
   virtual std::vector<double> progress_values() const { return {}; }
   /// extra summary.json entries (JSON text of an object, merged into the summary)
   virtual std::string summary_json() const { return "{}"; }
+  /// lines printed at the end of a run (e.g. VILD's estimated covariances against the truth)
+  virtual std::string final_report() const { return ""; }
 
   virtual void save(torch::serialize::OutputArchive& archive) const = 0;
   virtual void load(torch::serialize::InputArchive& archive) = 0;

@@ -6,6 +6,7 @@
 
 #include <ATen/core/Tensor.h>
 
+#include "vild/error.h"
 #include "vild/metrics.h"
 #include "vild/replay_buffer.h"
 #include "vild/reward_function.h"
@@ -38,6 +39,11 @@ class RlTrainer {
 
   /// one update from the buffer with rewards from `reward`
   virtual Metrics update(ReplayBuffer& buffer, RewardFunction& reward) = 0;
+  /// off-policy: one update on an explicit batch with rewards from `reward` (the loop passes the
+  /// minibatch the reward learner has just used, as the reference does, spec §2.4 step 7)
+  virtual Metrics update_on(const TransitionBatch& /*batch*/, RewardFunction& /*reward*/) {
+    throw Error(name() + ": update_on(batch) is for off-policy trainers");
+  }
 
   /// the entropy coefficient (TRPO/PPO: constant; SAC: the learned temperature)
   virtual double entropy_coef() const = 0;

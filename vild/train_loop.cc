@@ -321,21 +321,32 @@ struct TrainLoop::Impl {
       if (buffer->size() < trainer.batch_size()) return;
       if (learner) {
         const TransitionBatch all = buffer->all();
+        Metrics m;
         for (int k = 0; k < learner->updates_per_rl_update(true); ++k)
-          learner->update(all, trainer, total_step);
+          m = learner->update(all, trainer, total_step);
+        Metrics t = trainer.update(*buffer, reward_fn());
+        t.insert(t.end(), m.begin(), m.end());
+        accumulate(t);
+      } else {
+        accumulate(trainer.update(*buffer, reward_fn()));
       }
-      accumulate(trainer.update(*buffer, reward_fn()));
       ++updates;
       buffer->clear();
     } else {
       if (total_step < cfg.update_after) return;
       for (int k = 0; k < pool->num_envs(); ++k) {
         if (learner) {
+          // the reference relabels and trains on the same minibatch the reward learner used
           const TransitionBatch b = buffer->sample(trainer.batch_size());
+          Metrics m;
           for (int j = 0; j < learner->updates_per_rl_update(false); ++j)
-            learner->update(b, trainer, total_step);
+            m = learner->update(b, trainer, total_step);
+          Metrics t = trainer.update_on(b, reward_fn());
+          t.insert(t.end(), m.begin(), m.end());
+          accumulate(t);
+        } else {
+          accumulate(trainer.update(*buffer, reward_fn()));
         }
-        accumulate(trainer.update(*buffer, reward_fn()));
         ++updates;
       }
     }

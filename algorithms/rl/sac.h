@@ -81,6 +81,9 @@ class Sac final : public RlTrainer {
   Metrics update(ReplayBuffer& buffer, RewardFunction& reward) override;
   /// the same on an explicit batch (rewards [B] already relabelled)
   Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards);
+  Metrics update_on(const TransitionBatch& batch, RewardFunction& reward) override {
+    return update_batch(batch, reward.reward(batch));
+  }
   double entropy_coef() const override;
   /// log pi of a squashed action (atanh inversion; see TanhGaussianPolicy::log_prob)
   at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) override;

@@ -19,6 +19,12 @@
 
 namespace vild::cli {
 
+std::string join(const std::vector<std::string>& items, const std::string& sep) {
+  std::string s;
+  for (const auto& x : items) s += (s.empty() ? "" : sep) + x;
+  return s;
+}
+
 std::string known_env_ids() {
   std::string s;
   for (const auto& id : envs::registered_env_ids()) s += (s.empty() ? "" : ", ") + id;
@@ -92,6 +98,7 @@ int run(int argc, char** argv) {
   add_eval_command(app);
   add_collect_command(app);
   add_export_command(app);
+  add_experiment_command(app);
   std::vector<std::string> args(argv + 1, argv + argc);
   try {
     if (!args.empty() && args[0] == "train") args = expand_train_config(args);

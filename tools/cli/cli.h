@@ -23,11 +23,14 @@ void add_train_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
 void add_collect_command(CLI::App& app);
 void add_export_command(CLI::App& app);
+void add_experiment_command(CLI::App& app);
 /// `vild bench rl` (tools/cli/bench_rl.cc)
 void add_bench_rl_command(CLI::App& bench);
 
 /// the known env ids as "A, B, C"
 std::string known_env_ids();
+/// "a, b, c"
+std::string join(const std::vector<std::string>& items, const std::string& sep);
 /// throws a usage error naming the option if the env id is unknown
 void check_env_id(const std::string& option, const std::string& id);
 

@@ -8,15 +8,17 @@
 #include "envs/registry.h"
 #include "tools/cli/cli.h"
 #include "tools/cli/train_options.h"
+#include "vild/demonstrations.h"
 #include "vild/error.h"
 #include "vild/json.h"
+#include "vild/reward_learner.h"
 #include "vild/run_dir.h"
 #include "vild/seeding.h"
 
 namespace vild::cli {
 
 void add_train_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand("train", "Train a policy (RL with the env's reward)");
+  auto* cmd = app.add_subcommand("train", "Train a policy: RL with the env's reward, or imitation (--method) from --demos");
   auto o = std::make_shared<TrainOptions>();
   add_train_options(*cmd, *o);
   // read by expand_train_config() in cli.cc before parsing; declared here for --help
@@ -41,15 +43,40 @@ void add_train_command(CLI::App& app) {
     auto trainer = algo::make_rl_trainer(o->algo, spec.obs_dim, spec.act_dim, o->rl, o->loop.seed,
                                          o->loop.bootstrap_truncation);
     TrainConfig cfg = o->loop;
-    cfg.method = "rl";
+    cfg.method = o->method;
     Json extra = Json::object();
     extra.set("config", read_text_file(rd.config()));
+    std::unique_ptr<RewardLearner> learner;
+    Demonstrations demos;
+    if (o->method != "rl") {
+      DemoLoadOptions dl;
+      dl.one_id_per_episode = o->demo_per_episode;
+      demos = Demonstrations::load(o->demos, spec, dl);
+      algo::IlContext ctx;
+      ctx.demos = &demos;
+      ctx.spec = &spec;
+      ctx.algo = o->algo;
+      ctx.trainer = trainer.get();
+      ctx.max_steps = cfg.steps;
+      ctx.seed = derive_seed(o->loop.seed, "imitation");
+      learner = algo::make_reward_learner(o->method, o->il, ctx);
+      Json files = Json::array();
+      for (const auto& d : demos.demonstrators()) files.push(d.path);
+      Json dj = Json::object();
+      dj.set("files", files).set("demonstrators", demos.num_demonstrators()).set("rows", demos.rows());
+      extra.set("demonstrations", dj);
+      if (o->loop.progress)
+        std::cerr << fmt::format("{}: {} demonstrators, {} rows from {} input(s)\n", o->method,
+                                 demos.num_demonstrators(), demos.rows(), o->demos.size());
+    }
     cfg.extra_summary = extra;
-    TrainLoop loop(cfg, *trainer, nullptr, rd);
+    TrainLoop loop(cfg, *trainer, learner.get(), rd);
     const auto sum = loop.run(resume);
-    std::cout << fmt::format("{} {} seed {}: final score {:.2f} (mean of the last {} evaluations), "
+    if (learner) std::cout << learner->final_report();
+    std::cout << fmt::format("{}{} {} seed {}: final score {:.2f} (mean of the last {} evaluations), "
                              "{} steps in {:.1f} s; run directory {}\n",
-                             o->algo, o->loop.env_id, o->loop.seed, sum.final_score,
+                             o->method == "rl" ? "" : o->method + " + ", o->algo, o->loop.env_id,
+                             o->loop.seed, sum.final_score,
                              std::min<size_t>(sum.evals.size(), static_cast<size_t>(cfg.final_window)),
                              sum.steps, sum.wall_s, o->out);
   });

@@ -2,6 +2,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+
 #include "nets/mlp.h"
 #include "tools/cli/cli.h"
 
@@ -74,6 +76,10 @@ void add_train_options(CLI::App& cmd, TrainOptions& o) {
   cmd.add_option("--trpo.cg-iters", t.cg_iters, "Conjugate-gradient iterations")->capture_default_str();
   cmd.add_option("--trpo.entropy-coef", t.entropy_coef, "Entropy bonus")->capture_default_str();
   cmd.add_option("--trpo.value-lr", t.value_lr, "Value learning rate")->capture_default_str();
+  cmd.add_option("--trpo.value-epochs", t.value_epochs,
+                 "Value regression epochs per update (reference 3)")->capture_default_str();
+  cmd.add_option("--trpo.value-minibatch", t.value_minibatch, "Value regression minibatch rows")
+      ->capture_default_str();
   cmd.add_option("--trpo.log-std-init", t.log_std_init, "Initial log-std")->capture_default_str();
   cmd.add_option("--trpo.batch-size", t.batch_size, "Minimum rows per update")->capture_default_str();
   cmd.add_option("--trpo.fisher-damping-bug", t.fisher_damping_bug,
@@ -108,9 +114,79 @@ void add_train_options(CLI::App& cmd, TrainOptions& o) {
   cmd.add_option("--sac.random-steps", s.random_steps, "Uniform random actions for the first steps")
       ->capture_default_str();
   cmd.add_option("--sac.update-after", s.update_after, "First update at this step")->capture_default_str();
+
+  // ---- imitation ----
+  cmd.add_option("--method", o.method,
+                 "rl (the env's reward) or an imitation method learning the reward from --demos: " +
+                     join(algo::il_methods(), ", "))
+      ->capture_default_str();
+  cmd.add_option("--demos", o.demos, "Demonstration files, directories or glob patterns (HDF5)");
+  cmd.add_flag("--demo-per-episode", o.demo_per_episode,
+               "Every demonstration episode is its own demonstrator (default: one per file)");
+  auto& c = o.il.common;
+  cmd.add_option("--il.hidden", c.hidden, "Reward/posterior widths (default: the RL trainer's, 100 100)");
+  cmd.add_option("--il.activation", c.activation, "tanh or relu (default: the RL trainer's)");
+  cmd.add_option("--il.lr", c.lr, "Discriminator / noise-model learning rate")->capture_default_str();
+  cmd.add_option("--il.gp-lambda", c.gp_lambda, "Gradient penalty weight (-1: 10, 0 under PPO)")
+      ->capture_default_str();
+  cmd.add_option_function<std::string>(
+         "--il.gp-mode", [&c](const std::string& v) { c.gp_mode = algo::parse_gp_mode(v); },
+         "Gradient penalty interpolation: mix, real or fake")
+      ->check(CLI::IsMember({"mix", "real", "fake"}))
+      ->default_str("mix");
+  cmd.add_option("--il.gp-center", c.gp_center, "Gradient penalty target norm")->capture_default_str();
+  cmd.add_option("--il.batch-size", c.batch_size, "Demonstration rows per update")->capture_default_str();
+  cmd.add_option("--il.d-step", c.d_step, "Reward updates per on-policy RL update")->capture_default_str();
+  cmd.add_option("--il.bce-negative", c.bce_negative,
+                 "-1 auto (LunarLander: 1); 1: real label 0 and reward log sigmoid(-f) < 0")
+      ->capture_default_str();
+
+  auto& v = o.il.vild;
+  cmd.add_option("--is", v.is,
+                 "VILD importance sampling: truncated (the paper's VILD (IS)), none (VILD without "
+                 "IS), full, sampling-only")
+      ->check(CLI::IsMember({"none", "truncated", "full", "sampling-only"}))
+      ->capture_default_str();
+  cmd.add_option("--reward", v.reward,
+                 "VILD reward: auto (linear for MuJoCo, logsigmoid for Pendulum/LunarLander), "
+                 "linear (5 sigmoid) or logsigmoid (BCE)")
+      ->check(CLI::IsMember({"auto", "linear", "logsigmoid"}))
+      ->capture_default_str();
+  cmd.add_option("--vild.is-reference-draw", v.is_reference_draw,
+                 "true: the reference's IS row draw i + pool[0]; false: pool[i] (reference_spec 10.3)")
+      ->capture_default_str();
+  cmd.add_option("--vild.q-step", v.q_step, "(q_psi, omega) steps per reward step (-1: 10 on-policy, 1 SAC)")
+      ->capture_default_str();
+  cmd.add_option("--vild.q-step-until", v.q_step_until, "q_step applies until this fraction of the steps")
+      ->capture_default_str();
+  cmd.add_option("--vild.psi-std", v.psi_std, "q_psi std: auto, free or state")
+      ->check(CLI::IsMember({"auto", "free", "state"}))
+      ->capture_default_str();
+  cmd.add_option("--vild.psi-lr", v.psi_lr, "q_psi learning rate")->capture_default_str();
+  cmd.add_option("--vild.psi-penalty", v.psi_penalty, "q_psi mean/log-std penalty (paper: 0)")
+      ->capture_default_str();
+  cmd.add_option("--vild.min-cov-scale", v.min_cov_scale, "Scale the q_psi loss by min C (paper: false)")
+      ->capture_default_str();
+  cmd.add_option("--vild.entropy-weight", v.entropy_weight,
+                 "q_psi entropy weight (-1: the RL trainer's entropy coefficient; paper Eq. 13: 1)")
+      ->capture_default_str();
+  cmd.add_option("--vild.noise-t", v.noise_t, "Sigma_k = noise_t^2 I (executed-action perturbation)")
+      ->capture_default_str();
+  cmd.add_option("--vild.bc-steps", v.bc_steps, "q_psi behaviour-cloning pre-training steps")
+      ->capture_default_str();
+  cmd.add_option("--vild.noise", v.noise, "Noise model p_omega: gaussian (Eq. 11) or laplace")
+      ->check(CLI::IsMember({"gaussian", "laplace"}))
+      ->capture_default_str();
+  cmd.add_option("--vild.omega-init", v.omega_init, "Initial log covariance")->capture_default_str();
+  cmd.add_option("--vild.reward-clip", v.reward_clip, "Bound of the linear reward")->capture_default_str();
 }
 
 void finalize_train_options(TrainOptions& o) {
+  const auto methods = algo::il_methods();
+  if (o.method != "rl" && std::find(methods.begin(), methods.end(), o.method) == methods.end())
+    throw UsageError("--method: got '" + o.method + "', expected rl or one of " + join(methods, ", "));
+  if (o.method != "rl" && o.demos.empty())
+    throw UsageError("--method " + o.method + " learns from demonstrations: pass --demos FILES|DIR|GLOB");
   const bool on_policy = o.algo != "sac";
   o.loop.steps = o.steps > 0 ? o.steps : (on_policy ? 5000000 : 1000000);
   o.loop.random_steps = on_policy ? 0 : o.rl.sac.random_steps;

@@ -3,7 +3,9 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
+#include "algorithms/il/factory.h"
 #include "algorithms/rl/factory.h"
 #include "vild/train_loop.h"
 
@@ -21,6 +23,11 @@ struct TrainOptions {
   int torch_threads = 1;
   int64_t steps = 0;  // 0 = the reference's default for the algorithm (5M on-policy, 1M SAC)
   algo::RlConfigs rl;
+  // imitation (--method other than rl)
+  std::string method = "rl";
+  std::vector<std::string> demos;  // files, directories or glob patterns
+  bool demo_per_episode = false;   // every episode its own demonstrator (the paper's K = n case)
+  algo::IlConfigs il;
 };
 
 /// a finished or interrupted run: its options and its trainer with the checkpoint's weights

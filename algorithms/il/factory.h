@@ -1,0 +1,46 @@
+// algorithms/il/factory.h: make a reward-learning imitation method by name
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "algorithms/il/il_common.h"
+#include "algorithms/il/vild.h"
+#include "vild/reward_learner.h"
+
+namespace vild {
+class Demonstrations;
+class RlTrainer;
+}  // namespace vild
+namespace vild::envs {
+struct EnvSpec;
+}  // namespace vild::envs
+
+namespace vild::algo {
+
+/// the configs of every method (each keeps the reference's defaults)
+struct IlConfigs {
+  IlCommonConfig common;
+  VildConfig vild;
+};
+
+/// the methods make_reward_learner accepts ("vild", ...)
+std::vector<std::string> il_methods();
+
+/// what a learner is built from
+struct IlContext {
+  const Demonstrations* demos = nullptr;
+  const envs::EnvSpec* spec = nullptr;
+  std::string algo;       // the RL trainer: "trpo", "ppo", "sac"
+  RlTrainer* trainer = nullptr;
+  int64_t max_steps = 0;  // the run's env steps (schedules)
+  uint64_t seed = 1;      // overrides configs.common.seed
+};
+
+/// throws naming the accepted methods for an unknown one
+std::unique_ptr<RewardLearner> make_reward_learner(const std::string& method,
+                                                   const IlConfigs& configs, const IlContext& ctx);
+
+}  // namespace vild::algo

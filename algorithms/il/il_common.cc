@@ -1,0 +1,111 @@
+#include "algorithms/il/il_common.h"
+
+#include <ATen/Functions.h>
+#include <torch/autograd.h>
+
+#include <cmath>
+#include <limits>
+
+#include "vild/demonstrations.h"
+#include "vild/error.h"
+
+namespace vild::algo {
+
+DemoTensors make_demo_tensors(const Demonstrations& demos) {
+  VILD_CHECK(demos.rows() > 0, "imitation: the demonstration set is empty; pass files with --demos");
+  DemoTensors t;
+  const int64_t n = demos.rows();
+  t.states = at::from_blob(const_cast<float*>(demos.states().data()), {n, demos.obs_dim()},
+                           at::kFloat).clone();
+  t.actions = at::from_blob(const_cast<float*>(demos.actions().data()), {n, demos.act_dim()},
+                            at::kFloat).clone();
+  t.ids = at::from_blob(const_cast<int64_t*>(demos.demonstrator_ids().data()), {n}, at::kLong).clone();
+  t.num_workers = demos.num_demonstrators();
+  t.worker_rows = demos.row_index_lists();
+  for (const auto& d : demos.demonstrators()) {
+    const double level = d.provenance.noise_level;
+    t.true_cov.push_back(std::isfinite(level) ? level * level
+                                              : std::numeric_limits<double>::quiet_NaN());
+    t.noise_models.push_back(d.provenance.noise_model);
+  }
+  return t;
+}
+
+at::Tensor uniform_index(int64_t n, int64_t b, at::Generator& gen) {
+  VILD_CHECK(n > 0, "index sampler: no rows to sample from");
+  return at::randperm(n, gen, at::TensorOptions().dtype(at::kLong)).narrow(0, 0, std::min(n, b));
+}
+
+at::Tensor reward_from_output(const at::Tensor& x, RewardOutput kind) {
+  switch (kind) {
+    case RewardOutput::kLinear: return x;
+    case RewardOutput::kSoftplus: return at::softplus(x);          // -log sigmoid(-f)
+    case RewardOutput::kLogSigmoidNeg: return -at::softplus(x);    // log sigmoid(-f)
+  }
+  return x;
+}
+
+at::Tensor bce_logits(const at::Tensor& f, double label, const at::Tensor& weight) {
+  // BCEWithLogits(f, y) = softplus(f) - y f  (numerically stable)
+  at::Tensor l = at::softplus(f) - label * f;
+  if (weight.defined()) l = l * weight;
+  return l.mean();
+}
+
+GpMode parse_gp_mode(const std::string& s) {
+  if (s == "mix") return GpMode::kMix;
+  if (s == "real") return GpMode::kReal;
+  if (s == "fake") return GpMode::kFake;
+  throw Error("gradient penalty mode: got '" + s + "', expected mix, real or fake");
+}
+
+std::string to_string(GpMode m) {
+  return m == GpMode::kMix ? "mix" : m == GpMode::kReal ? "real" : "fake";
+}
+
+at::Tensor gradient_penalty(const std::function<at::Tensor(const at::Tensor&)>& d,
+                            const at::Tensor& x_real, const at::Tensor& x_fake, GpMode mode,
+                            double lambda, double center, at::Generator& gen) {
+  if (lambda == 0.0) return at::zeros({}, x_real.options());
+  at::Tensor real = x_real.detach(), fake = x_fake.detach();
+  const int64_t nr = real.size(0), nf = fake.size(0);
+  if (nr > nf) real = real.index_select(0, uniform_index(nr, nf, gen));
+  if (nf > nr) fake = fake.index_select(0, uniform_index(nf, nr, gen));
+  at::Tensor xh;
+  if (mode == GpMode::kMix) {
+    const at::Tensor alpha = at::rand({real.size(0), 1}, gen, real.options());
+    xh = alpha * real + (1 - alpha) * fake;
+  } else {
+    xh = mode == GpMode::kReal ? real : fake;
+  }
+  xh = xh.detach().requires_grad_(true);
+  const at::Tensor out = d(xh);
+  const at::Tensor grad = torch::autograd::grad({out.sum()}, {xh}, {}, /*retain_graph=*/true,
+                                                /*create_graph=*/true)[0];
+  return lambda * (grad.norm(2, {1}) - center).pow(2).mean();
+}
+
+ResolvedIlCommon resolve_il_common(const IlCommonConfig& c, const std::string& algo,
+                                   const std::string& env_id) {
+  VILD_CHECK(algo == "trpo" || algo == "ppo" || algo == "sac", "imitation: unknown RL trainer '",
+             algo, "', expected trpo, ppo or sac");
+  ResolvedIlCommon r;
+  r.hidden = c.hidden.empty() ? std::vector<int64_t>{100, 100} : c.hidden;
+  r.activation = c.activation.empty()
+                     ? (algo == "trpo" ? nets::Activation::kTanh : nets::Activation::kRelu)
+                     : nets::parse_activation(c.activation);
+  r.lr = c.lr;
+  r.gp_lambda = c.gp_lambda >= 0 ? c.gp_lambda : (algo == "ppo" ? 0.0 : 10.0);
+  r.gp_mode = c.gp_mode;
+  r.gp_center = c.gp_center;
+  VILD_CHECK(c.batch_size > 0, "imitation: batch size must be positive, got ", c.batch_size);
+  r.batch_size = c.batch_size;
+  VILD_CHECK(c.d_step > 0, "imitation: d_step must be positive, got ", c.d_step);
+  r.d_step = c.d_step;
+  r.bce_negative = c.bce_negative >= 0 ? c.bce_negative != 0
+                                       : env_id.rfind("LunarLander", 0) == 0;
+  r.seed = c.seed;
+  return r;
+}
+
+}  // namespace vild::algo
