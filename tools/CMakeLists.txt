@@ -1,5 +1,5 @@
 # the `vild` command-line program (build/vild): thin mains over the library
-file(GLOB VILD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc)
+file(GLOB VILD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/experiment/*.cc)
 add_library(vild_cli STATIC ${VILD_CLI_SOURCES})
 target_link_libraries(vild_cli PUBLIC vild_algorithms CLI11::CLI11)
 vild_set_warnings(vild_cli)

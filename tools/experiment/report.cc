@@ -1,0 +1,376 @@
+#include "tools/experiment/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include <fmt/format.h>
+
+#include "tools/experiment/run_files.h"
+#include "vild/error.h"
+#include "vild/run_dir.h"
+#include "vild/stats.h"
+
+namespace fs = std::filesystem;
+
+namespace vild::experiment {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string num(double x) {  // CSV numbers: full precision, empty for NaN
+  if (!std::isfinite(x)) return "";
+  return fmt::format("{:.10g}", x);
+}
+
+std::string score_text(double x) {  // table cells: integers for large values as the paper's table
+  if (!std::isfinite(x)) return "–";
+  if (std::fabs(x) >= 100) return fmt::format("{:.0f}", x);
+  if (std::fabs(x) >= 1) return fmt::format("{:.1f}", x);
+  return fmt::format("{:.3f}", x);
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) q += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return q + "\"";
+}
+
+std::string run_dir_of(const std::string& dir, const std::string& task, const std::string& method, uint64_t seed) {
+  return dir + "/runs/" + task + "/" + method + "/seed" + std::to_string(seed);
+}
+
+bool scored(const std::string& run, const ReportOptions& o) {
+  const RunState s = run_state(run);
+  return s == RunState::kFinished || (o.include_unfinished && file_exists(RunDir{run}.progress_csv()));
+}
+
+std::vector<double> finite(const std::vector<double>& v) {
+  std::vector<double> out;
+  for (double x : v)
+    if (std::isfinite(x)) out.push_back(x);
+  return out;
+}
+
+// one curve per seed -> (step, n, mean, se) with the seeds that logged that step
+struct CurvePoint {
+  double step;
+  int n;
+  double mean, se;
+};
+std::vector<CurvePoint> aggregate_curves(const std::vector<std::pair<std::vector<double>, std::vector<double>>>& curves) {
+  std::map<double, std::vector<double>> by_step;
+  for (const auto& [steps, values] : curves)
+    for (size_t i = 0; i < steps.size(); ++i)
+      if (std::isfinite(steps[i]) && std::isfinite(values[i])) by_step[steps[i]].push_back(values[i]);
+  std::vector<CurvePoint> out;
+  for (const auto& [step, vals] : by_step)
+    out.push_back({step, static_cast<int>(vals.size()), mean(vals), standard_error(vals, 0)});
+  return out;
+}
+
+Json json_or_null(const Json& j, const std::string& key) { return j.contains(key) ? j.at(key) : Json(); }
+
+std::vector<double> numbers_of(const Json& j) {
+  std::vector<double> out;
+  if (!j.is_array()) return out;
+  for (const auto& x : j.as_array()) out.push_back(x.is_number() ? x.as_number() : kNaN);
+  return out;
+}
+
+}  // namespace
+
+Report compute_report(const ExperimentSpec& spec, const std::string& dir, const ReportOptions& o) {
+  Report rep;
+  const size_t w = static_cast<size_t>(spec.final_window);
+  for (const auto& t : spec.tasks) {
+    const size_t first = rep.results.size();
+    for (const auto& m : spec.methods) {
+      MethodResult r;
+      r.task = t.id;
+      r.method = m.id;
+      r.task_name = t.name;
+      r.method_name = m.name;
+      r.n_runs = static_cast<int>(spec.seeds.size());
+      for (uint64_t seed : spec.seeds) {
+        const std::string run = run_dir_of(dir, t.id, m.id, seed);
+        if (!scored(run, o)) continue;
+        const Csv csv = read_csv(RunDir{run}.progress_csv());
+        const auto curve = finite(csv.column("eval_return_mean"));
+        if (curve.empty()) continue;
+        r.scores.push_back(mean_of_last(curve, w));
+        r.seeds.push_back(seed);
+        const auto ctx = csv.numbered_columns("ctx_return_c");
+        if (!ctx.empty()) {
+          double best = -std::numeric_limits<double>::infinity();
+          for (const auto& c : ctx) {
+            const auto v = finite(csv.column(c));
+            if (!v.empty()) best = std::max(best, mean_of_last(v, w));
+          }
+          r.best_context_scores.push_back(best);
+        }
+      }
+      r.mean = mean(r.scores);
+      r.se = standard_error(r.scores, 0);
+      r.best_context_mean = mean(r.best_context_scores);
+      r.best_context_se = standard_error(r.best_context_scores, 0);
+      rep.results.push_back(std::move(r));
+    }
+    // the best method of the task, and a two-sample t-test of every other method against it
+    int best = -1;
+    for (size_t i = first; i < rep.results.size(); ++i)
+      if (!rep.results[i].scores.empty() && (best < 0 || rep.results[i].mean > rep.results[best].mean))
+        best = static_cast<int>(i);
+    for (size_t i = first; i < rep.results.size(); ++i) {
+      auto& r = rep.results[i];
+      r.p_vs_best = kNaN;
+      if (best < 0 || r.scores.empty()) continue;
+      r.best = static_cast<int>(i) == best;
+      if (r.best) {
+        r.p_vs_best = 1.0;
+        r.bold = true;
+        continue;
+      }
+      r.p_vs_best = student_t_test(r.scores, rep.results[best].scores).p;
+      r.bold = std::isfinite(r.p_vs_best) && r.p_vs_best > o.significance;
+    }
+  }
+
+  // the Markdown table in the paper's format (reference_spec 9): tasks as rows, methods as columns
+  std::ostringstream md;
+  int finished = 0, total = 0;
+  for (const auto& t : spec.tasks)
+    for (const auto& m : spec.methods)
+      for (uint64_t seed : spec.seeds) {
+        ++total;
+        finished += run_state(run_dir_of(dir, t.id, m.id, seed)) == RunState::kFinished;
+      }
+  md << "# Experiment " << spec.name << "\n\n";
+  if (!spec.description.empty()) md << spec.description << "\n\n";
+  if (!spec.figure.empty()) md << "Reproduces: " << spec.figure << "\n\n";
+  md << fmt::format(
+      "Final score: per seed the mean of the last {} evaluations (progress.csv eval_return_mean), then "
+      "mean ± standard error over seeds (population std / sqrt(n), as np.std). **Bold**: the best method of "
+      "the row and every method a two-sample t-test (Student, pooled variance, two-sided) cannot tell "
+      "from it at p > {}. Runs finished: {} of {}{}.\n\n",
+      spec.final_window, o.significance, finished, total,
+      o.include_unfinished ? " (unfinished runs scored on their evaluations so far)" : "");
+  std::vector<std::string> columns;
+  std::map<std::string, bool> has_ctx;
+  for (const auto& m : spec.methods) {
+    columns.push_back(m.name);
+    for (const auto& r : rep.results)
+      if (r.method == m.id && !r.best_context_scores.empty()) has_ctx[m.id] = true;
+    if (has_ctx[m.id]) columns.push_back(m.name + " (best context)");
+  }
+  md << "| task / data |";
+  for (const auto& c : columns) md << " " << c << " |";
+  md << "\n|---|";
+  for (size_t i = 0; i < columns.size(); ++i) md << "---|";
+  md << "\n";
+  for (const auto& t : spec.tasks) {
+    md << "| " << t.name << " |";
+    for (const auto& m : spec.methods) {
+      for (const auto& r : rep.results) {
+        if (r.task != t.id || r.method != m.id) continue;
+        std::string cell = r.scores.empty() ? "–" : score_text(r.mean) + " ± " + score_text(r.se);
+        if (!r.scores.empty() && static_cast<int>(r.scores.size()) < r.n_runs)
+          cell += fmt::format(" ({}/{} seeds)", r.scores.size(), r.n_runs);
+        if (r.bold) cell = "**" + cell + "**";
+        md << " " << cell << " |";
+        if (has_ctx[m.id])
+          md << " " << (r.best_context_scores.empty() ? "–" : score_text(r.best_context_mean) + " ± " +
+                                                                   score_text(r.best_context_se))
+             << " |";
+      }
+    }
+    md << "\n";
+  }
+  md << "\n## Per method\n\n| task | method | seeds scored | final score | s.e. | p vs best | per-seed scores |\n"
+        "|---|---|---|---|---|---|---|\n";
+  for (const auto& r : rep.results) {
+    std::string per_seed;
+    for (size_t i = 0; i < r.scores.size(); ++i)
+      per_seed += fmt::format("{}s{}: {}", i ? ", " : "", r.seeds[i], score_text(r.scores[i]));
+    md << fmt::format("| {} | {} | {}/{} | {} | {} | {} | {} |\n", r.task_name, r.method_name, r.scores.size(),
+                      r.n_runs, score_text(r.mean), score_text(r.se),
+                      r.best ? "best" : (std::isfinite(r.p_vs_best) ? fmt::format("{:.3g}", r.p_vs_best) : "–"),
+                      per_seed.empty() ? "–" : per_seed);
+  }
+  rep.markdown = md.str();
+  return rep;
+}
+
+int write_report(const ReportOptions& o) {
+  VILD_CHECK(file_exists(o.dir + "/spec.json"), "'", o.dir, "' has no spec.json: give the --out directory of "
+             "`vild experiment run`");
+  const ExperimentSpec spec = parse_spec(read_json_file(o.dir + "/spec.json"), SpecContext{"-", o.dir, o.dir});
+  const std::string out = o.out.empty() ? o.dir + "/report" : o.out;
+  make_dirs(out);
+  Report rep = compute_report(spec, o.dir, o);
+
+  // results.csv: one row per task x method
+  std::string csv = "task,task_name,method,method_name,seeds_scored,seeds_total,final_mean,final_se,p_vs_best,"
+                    "best,bold,best_context_mean,best_context_se,seeds,scores\n";
+  for (const auto& r : rep.results) {
+    std::string seeds, scores;
+    for (size_t i = 0; i < r.scores.size(); ++i) {
+      seeds += (i ? ";" : "") + std::to_string(r.seeds[i]);
+      scores += (i ? ";" : "") + num(r.scores[i]);
+    }
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.task), csv_field(r.task_name),
+                       csv_field(r.method), csv_field(r.method_name), r.scores.size(), r.n_runs, num(r.mean),
+                       num(r.se), num(r.p_vs_best), r.best ? 1 : 0, r.bold ? 1 : 0, num(r.best_context_mean),
+                       num(r.best_context_se), seeds, scores);
+  }
+  atomic_write_file(out + "/results.csv", csv);
+
+  // curves.csv, contexts.csv, covariance.csv (every run with a progress.csv, finished or not)
+  std::string curves = "task,method,step,n,mean,se\n", contexts = "task,method,context,step,n,mean,se\n";
+  std::string cov = "task,method,k,level,cov_true,n,estimate_mean,estimate_se,spearman_mean,spearman_n\n";
+  std::string cov_md;
+  for (const auto& t : spec.tasks) {
+    for (const auto& m : spec.methods) {
+      std::vector<std::pair<std::vector<double>, std::vector<double>>> runs;
+      std::map<std::string, std::vector<std::pair<std::vector<double>, std::vector<double>>>> ctx_runs;
+      std::vector<std::vector<double>> estimates;
+      std::vector<double> truth = t.cov_true, rhos;
+      for (uint64_t seed : spec.seeds) {
+        const std::string run = run_dir_of(o.dir, t.id, m.id, seed);
+        const Csv c = read_csv(RunDir{run}.progress_csv());
+        if (c.rows.empty()) continue;
+        runs.emplace_back(c.column("step"), c.column("eval_return_mean"));
+        for (const auto& name : c.numbered_columns("ctx_return_c"))
+          ctx_runs[name.substr(12)].emplace_back(c.column("step"), c.column(name));
+        const auto cov_cols = c.numbered_columns("cov_k");
+        if (cov_cols.empty() || !scored(run, o)) continue;
+        std::vector<double> est;
+        Json summary;
+        if (file_exists(RunDir{run}.summary_json())) summary = read_json_file(RunDir{run}.summary_json());
+        if (summary.is_object() && summary.contains("cov_estimate")) {
+          est = numbers_of(summary.at("cov_estimate"));
+        } else {
+          for (const auto& name : cov_cols) est.push_back(c.rows.back()[c.col(name)]);
+        }
+        if (summary.is_object()) {
+          const auto st = numbers_of(json_or_null(summary, "cov_true"));
+          if (st.size() == est.size() && std::any_of(st.begin(), st.end(), [](double x) { return std::isfinite(x); }))
+            truth = st;
+        }
+        if (truth.size() == est.size()) {
+          const double rho = spearman(est, truth);
+          if (std::isfinite(rho)) rhos.push_back(rho);
+        }
+        estimates.push_back(est);
+      }
+      for (const auto& p : aggregate_curves(runs))
+        curves += fmt::format("{},{},{},{},{},{}\n", t.id, m.id, num(p.step), p.n, num(p.mean), num(p.se));
+      for (const auto& [ctx, cr] : ctx_runs)
+        for (const auto& p : aggregate_curves(cr))
+          contexts += fmt::format("{},{},{},{},{},{},{}\n", t.id, m.id, ctx, num(p.step), p.n, num(p.mean), num(p.se));
+      if (estimates.empty()) continue;
+      size_t k_max = 0;
+      for (const auto& e : estimates) k_max = std::max(k_max, e.size());
+      const double rho = mean(rhos);
+      cov_md += fmt::format("\n### {} — {}: Spearman rank correlation with the true covariance {} "
+                            "(mean over {} seed(s))\n\n| k | noise level | true covariance | estimated C_omega(k) |\n"
+                            "|---|---|---|---|\n",
+                            t.name, m.name, std::isfinite(rho) ? fmt::format("{:.3f}", rho) : "–", rhos.size());
+      for (size_t k = 0; k < k_max; ++k) {
+        std::vector<double> vals;
+        for (const auto& e : estimates)
+          if (k < e.size() && std::isfinite(e[k])) vals.push_back(e[k]);
+        const double lv = k < t.levels.size() ? t.levels[k] : kNaN;
+        const double tr = k < truth.size() ? truth[k] : kNaN;
+        cov += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", t.id, m.id, k, num(lv), num(tr), vals.size(),
+                           num(mean(vals)), num(standard_error(vals, 0)), num(rho), rhos.size());
+        cov_md += fmt::format("| {} | {} | {} | {:.4g} ± {:.2g} |\n", k, std::isfinite(lv) ? fmt::format("{:.2f}", lv) : "–",
+                              std::isfinite(tr) ? fmt::format("{:.4g}", tr) : "unknown", mean(vals),
+                              standard_error(vals, 0));
+      }
+    }
+  }
+  atomic_write_file(out + "/curves.csv", curves);
+  atomic_write_file(out + "/contexts.csv", contexts);
+  atomic_write_file(out + "/covariance.csv", cov);
+  if (!cov_md.empty()) rep.markdown += "\n## Covariance estimates (final, per demonstrator)\n" + cov_md;
+
+  // meta.json for the plot script: names, the figure list, the smoothing of the paper's plots
+  Json meta = Json::object();
+  meta.set("experiment", spec.name).set("description", spec.description).set("final_window", spec.final_window);
+  Json tasks = Json::array(), methods = Json::array();
+  for (const auto& t : spec.tasks) tasks.push(Json(Json::Object{{"id", t.id}, {"name", t.name}, {"env", t.env}}));
+  for (const auto& m : spec.methods) methods.push(Json(Json::Object{{"id", m.id}, {"name", m.name}}));
+  meta.set("tasks", tasks).set("methods", methods);
+  meta.set("figures", Json::array_of(spec.figures.empty() ? std::vector<std::string>{"curves", "covariance", "contexts"}
+                                                          : spec.figures));
+  meta.set("smoothing", 10);
+  atomic_write_file(out + "/meta.json", meta.dump(2) + "\n");
+
+  // figures
+  std::string figures_note;
+  if (o.plots) {
+    std::string script = o.plot_script;
+    if (script.empty()) {
+      std::vector<std::string> cands;
+      if (const char* e = std::getenv("VILD_PLOT_SCRIPT"); e && *e) cands.push_back(e);
+      std::error_code ec;
+      const auto exe = fs::read_symlink("/proc/self/exe", ec);
+      if (!ec) cands.push_back((exe.parent_path() / ".." / "tools" / "plot" / "report_plots.py").string());
+      cands.push_back("tools/plot/report_plots.py");
+      for (const auto& c : cands)
+        if (fs::exists(c)) {
+          script = fs::weakly_canonical(c).string();
+          break;
+        }
+    }
+    std::vector<std::string> pythons;
+    if (!o.python.empty()) pythons.push_back(o.python);
+    if (const char* e = std::getenv("VILD_PYTHON"); e && *e) pythons.push_back(e);
+    pythons.push_back("python3");
+    pythons.push_back("/usr/bin/python3");
+    std::string python;
+    for (const auto& p : pythons)
+      if (std::system(("'" + p + "' -c 'import matplotlib' >/dev/null 2>&1").c_str()) == 0) {
+        python = p;
+        break;
+      }
+    if (script.empty()) {
+      figures_note = "figures skipped: tools/plot/report_plots.py not found (pass --plot-script)";
+    } else if (python.empty()) {
+      figures_note = "figures skipped: no python3 with matplotlib found (tools/install-deps.sh installs "
+                     "python3-matplotlib; or pass --python PATH)";
+    } else {
+      const std::string cmd = "'" + python + "' '" + script + "' '" + out + "'";
+      const int rc = std::system(cmd.c_str());
+      figures_note = rc == 0 ? "figures: " + out + "/figures/ (PNG and SVG)"
+                             : fmt::format("figures FAILED: `{}` exited with {}", cmd, rc);
+    }
+  } else {
+    figures_note = "figures skipped (--no-plots)";
+  }
+  if (fs::exists(out + "/figures")) {
+    std::vector<std::string> figs;
+    for (const auto& e : fs::directory_iterator(out + "/figures"))
+      if (e.path().extension() == ".png") figs.push_back(e.path().filename().string());
+    std::sort(figs.begin(), figs.end());
+    if (!figs.empty()) {
+      rep.markdown += "\n## Figures\n\n";
+      for (const auto& f : figs) rep.markdown += "![" + f + "](figures/" + f + ")\n";
+    }
+  }
+  atomic_write_file(out + "/results.md", rep.markdown);
+  std::cout << rep.markdown << "\n"
+            << "report: " << out << "/results.md, results.csv, curves.csv, covariance.csv, contexts.csv\n"
+            << figures_note << "\n";
+  return 0;
+}
+
+}  // namespace vild::experiment

@@ -1,0 +1,123 @@
+#include "tools/experiment/run_files.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "vild/run_dir.h"
+
+namespace vild::experiment {
+
+namespace {
+
+std::vector<std::string> split_line(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  for (char c : line) {
+    if (c == ',') {
+      out.push_back(cur);
+      cur.clear();
+    } else if (c != '\r') {
+      cur += c;
+    }
+  }
+  out.push_back(cur);
+  return out;
+}
+
+double parse_field(const std::string& s) {
+  if (s.empty()) return std::numeric_limits<double>::quiet_NaN();
+  char* end = nullptr;
+  const double v = std::strtod(s.c_str(), &end);
+  if (end == s.c_str()) return std::numeric_limits<double>::quiet_NaN();
+  return v;
+}
+
+}  // namespace
+
+int Csv::col(const std::string& name) const {
+  auto it = std::find(header.begin(), header.end(), name);
+  return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+}
+
+std::vector<double> Csv::column(const std::string& name) const {
+  const int c = col(name);
+  std::vector<double> out(rows.size(), std::numeric_limits<double>::quiet_NaN());
+  if (c < 0) return out;
+  for (size_t i = 0; i < rows.size(); ++i)
+    if (static_cast<size_t>(c) < rows[i].size()) out[i] = rows[i][c];
+  return out;
+}
+
+std::vector<std::string> Csv::numbered_columns(const std::string& prefix) const {
+  std::vector<std::pair<long, std::string>> found;
+  for (const auto& h : header) {
+    if (h.size() <= prefix.size() || h.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string rest = h.substr(prefix.size());
+    if (!std::all_of(rest.begin(), rest.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); }))
+      continue;
+    found.emplace_back(std::stol(rest), h);
+  }
+  std::sort(found.begin(), found.end());
+  std::vector<std::string> out;
+  for (auto& f : found) out.push_back(f.second);
+  return out;
+}
+
+Csv read_csv(const std::string& path) {
+  Csv csv;
+  std::ifstream in(path);
+  if (!in) return csv;
+  std::string line;
+  if (!std::getline(in, line)) return csv;
+  csv.header = split_line(line);
+  while (std::getline(in, line)) {
+    if (line.empty() || line == "\r") continue;
+    const auto fields = split_line(line);
+    if (fields.size() != csv.header.size()) continue;  // a row cut by a kill mid-write
+    std::vector<double> row;
+    row.reserve(fields.size());
+    for (const auto& f : fields) row.push_back(parse_field(f));
+    csv.rows.push_back(std::move(row));
+  }
+  return csv;
+}
+
+RunState run_state(const std::string& run_dir) {
+  RunDir rd{run_dir};
+  if (file_exists(rd.summary_json())) return RunState::kFinished;
+  if (file_exists(rd.latest_checkpoint())) return RunState::kInterrupted;
+  return RunState::kNew;
+}
+
+const char* to_string(RunState s) {
+  switch (s) {
+    case RunState::kNew: return "new";
+    case RunState::kInterrupted: return "interrupted";
+    case RunState::kFinished: return "finished";
+  }
+  return "?";
+}
+
+bool last_progress(const std::string& run_dir, double* step, double* wall_s) {
+  std::ifstream in(RunDir{run_dir}.progress_csv());
+  if (!in) return false;
+  std::string header, line, last;
+  if (!std::getline(in, header)) return false;
+  const auto h = split_line(header);
+  const auto si = std::find(h.begin(), h.end(), "step") - h.begin();
+  const auto wi = std::find(h.begin(), h.end(), "wall_s") - h.begin();
+  while (std::getline(in, line))
+    if (split_line(line).size() == h.size()) last = line;
+  if (last.empty() || si >= static_cast<long>(h.size())) return false;
+  const auto f = split_line(last);
+  *step = parse_field(f[si]);
+  *wall_s = wi < static_cast<long>(h.size()) ? parse_field(f[wi]) : std::numeric_limits<double>::quiet_NaN();
+  return std::isfinite(*step);
+}
+
+}  // namespace vild::experiment

@@ -1,0 +1,34 @@
+// tools/experiment/run_files.h: reading a run directory (the run contract: config.toml,
+// progress.csv, summary.json, checkpoints/latest.pt). A run is finished iff summary.json exists;
+// interrupted iff checkpoints/latest.pt exists without summary.json.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "vild/json.h"
+
+namespace vild::experiment {
+
+/// a numeric CSV file (progress.csv): empty or non-numeric fields read as NaN
+struct Csv {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> rows;
+  /// index of a column, -1 if absent
+  int col(const std::string& name) const;
+  /// a whole column (NaN-filled if absent)
+  std::vector<double> column(const std::string& name) const;
+  /// the columns whose name starts with `prefix` followed by digits, ordered by that number
+  std::vector<std::string> numbered_columns(const std::string& prefix) const;
+};
+/// reads a CSV file; an absent file gives an empty Csv
+Csv read_csv(const std::string& path);
+
+enum class RunState { kNew, kInterrupted, kFinished };
+RunState run_state(const std::string& run_dir);
+const char* to_string(RunState s);
+
+/// the latest logged step and wall time of a run (from the last row of progress.csv); false if none
+bool last_progress(const std::string& run_dir, double* step, double* wall_s);
+
+}  // namespace vild::experiment

@@ -1,0 +1,33 @@
+// tools/experiment/runner.h: `vild experiment run`: runs an experiment's runs as separate `vild`
+// processes, at most `jobs` at a time (each with one torch and one env thread, as the specs ask,
+// so jobs <= cores does not oversubscribe). Finished runs (summary.json) are skipped, interrupted
+// ones (a checkpoint, no summary) resumed with `--resume`, the rest started afresh. State:
+// <out>/spec.json (the spec, so `report` needs only <out>), <out>/state.json (every run's status,
+// rewritten atomically), <out>/runner.lock (one runner per directory), <run>/run.log (the run's
+// output). SIGINT/SIGTERM stop the children (they resume from their checkpoints next time).
+#pragma once
+
+#include <string>
+
+#include "tools/experiment/spec.h"
+
+namespace vild::experiment {
+
+struct RunnerOptions {
+  std::string out_dir;
+  int jobs = 1;
+  std::string vild_path;        // empty: this executable
+  std::string only;             // run only the runs whose id contains this
+  bool dry_run = false;         // print the runs and their commands, start nothing
+  double refresh_s = 1.0;       // terminal status refresh
+  double plain_every_s = 30.0;  // a status line every this many seconds when not on a terminal
+  int tty = -1;                 // -1: detect; 0: plain lines; 1: redrawn table
+};
+
+/// 0: every run finished; 1: some runs failed; 130: interrupted by a signal
+int run_experiment(const ExperimentSpec& spec, const std::string& spec_path, const RunnerOptions& o);
+
+/// prints the status of every run of <out_dir> (from its spec.json, state.json and run dirs)
+int print_status(const std::string& out_dir);
+
+}  // namespace vild::experiment
