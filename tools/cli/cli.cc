@@ -68,6 +68,8 @@ std::vector<std::string> expand_train_config(const std::vector<std::string>& arg
     for (const auto& p : item.parents) name += p + ".";
     name += item.name;
     if (given.count(name) || name == "out" || name == "resume" || name == "config") continue;
+    // an empty value (e.g. il.hidden="": the default) would swallow the next option as its value
+    if (std::all_of(item.inputs.begin(), item.inputs.end(), [](const std::string& v) { return v.empty(); })) continue;
     if (item.inputs.size() == 1 && (item.inputs[0] == "true" || item.inputs[0] == "false")) {
       out.push_back("--" + name + "=" + item.inputs[0]);
       continue;

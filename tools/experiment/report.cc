@@ -26,7 +26,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::string num(double x) {  // CSV numbers: full precision, empty for NaN
   if (!std::isfinite(x)) return "";
-  return fmt::format("{:.10g}", x);
+  return fmt::format("{}", x);  // the shortest text that reads back exactly
 }
 
 std::string score_text(double x) {  // table cells: integers for large values as the paper's table
@@ -165,10 +165,10 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
   std::vector<std::string> columns;
   std::map<std::string, bool> has_ctx;
   for (const auto& m : spec.methods) {
-    columns.push_back(m.name);
     for (const auto& r : rep.results)
       if (r.method == m.id && !r.best_context_scores.empty()) has_ctx[m.id] = true;
-    if (has_ctx[m.id]) columns.push_back(m.name + " (best context)");
+    // InfoGAIL-like methods: "mean / best context" in one cell, as the paper's table
+    columns.push_back(has_ctx[m.id] ? m.name + " mean / best context" : m.name);
   }
   md << "| task / data |";
   for (const auto& c : columns) md << " " << c << " |";
@@ -184,11 +184,11 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
         if (!r.scores.empty() && static_cast<int>(r.scores.size()) < r.n_runs)
           cell += fmt::format(" ({}/{} seeds)", r.scores.size(), r.n_runs);
         if (r.bold) cell = "**" + cell + "**";
-        md << " " << cell << " |";
         if (has_ctx[m.id])
-          md << " " << (r.best_context_scores.empty() ? "–" : score_text(r.best_context_mean) + " ± " +
-                                                                   score_text(r.best_context_se))
-             << " |";
+          cell += " / " + (r.best_context_scores.empty() ? std::string("–")
+                                                         : score_text(r.best_context_mean) + " ± " +
+                                                               score_text(r.best_context_se));
+        md << " " << cell << " |";
       }
     }
     md << "\n";

@@ -103,20 +103,35 @@ const char* to_string(RunState s) {
   return "?";
 }
 
-bool last_progress(const std::string& run_dir, double* step, double* wall_s) {
+bool last_progress(const std::string& run_dir, double* step, double* wall_s, double* recent_rate) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (recent_rate) *recent_rate = nan;
   std::ifstream in(RunDir{run_dir}.progress_csv());
   if (!in) return false;
-  std::string header, line, last;
+  std::string header, line, last, prev;
   if (!std::getline(in, header)) return false;
   const auto h = split_line(header);
   const auto si = std::find(h.begin(), h.end(), "step") - h.begin();
   const auto wi = std::find(h.begin(), h.end(), "wall_s") - h.begin();
   while (std::getline(in, line))
-    if (split_line(line).size() == h.size()) last = line;
+    if (split_line(line).size() == h.size()) {
+      prev = last;
+      last = line;
+    }
   if (last.empty() || si >= static_cast<long>(h.size())) return false;
+  const bool has_wall = wi < static_cast<long>(h.size());
   const auto f = split_line(last);
   *step = parse_field(f[si]);
-  *wall_s = wi < static_cast<long>(h.size()) ? parse_field(f[wi]) : std::numeric_limits<double>::quiet_NaN();
+  *wall_s = has_wall ? parse_field(f[wi]) : nan;
+  if (recent_rate && has_wall) {
+    if (!prev.empty()) {
+      const auto g = split_line(prev);
+      const double ds = *step - parse_field(g[si]), dw = *wall_s - parse_field(g[wi]);
+      if (ds > 0 && dw >= 0) *recent_rate = dw / ds;
+    } else if (*step > 0) {
+      *recent_rate = *wall_s / *step;
+    }
+  }
   return std::isfinite(*step);
 }
 

@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <set>
 #include <thread>
@@ -55,6 +56,7 @@ struct Job {
   int exit_code = 0;
   double started = 0;       // now_seconds() at start
   double step = 0, wall_s = 0;  // from progress.csv
+  double recent_rate = std::numeric_limits<double>::quiet_NaN();  // s/step between its last two rows
   double done_wall_s = 0;   // from summary.json
   std::string note;
 };
@@ -315,17 +317,23 @@ class Runner {
       }
     update_progress();
     write_state(true);
+    int fresh = 0;
+    for (const auto& j : jobs_)
+      if (j.status == Status::kQueued && run_state(j.run.dir) == RunState::kNew && fs::exists(j.run.dir)) ++fresh;
     std::cout << summary_line(false) << "\n";
+    if (fresh)
+      std::cout << fmt::format("({} stopped run(s) had no checkpoint yet and will start over)\n", fresh);
     return 130;
   }
 
   void update_progress() {
     for (auto& j : jobs_) {
       if (j.status != Status::kRunning && !(j.status == Status::kQueued && j.resume)) continue;
-      double s = 0, w = 0;
-      if (last_progress(j.run.dir, &s, &w)) {
+      double s = 0, w = 0, rate = 0;
+      if (last_progress(j.run.dir, &s, &w, &rate)) {
         j.step = s;
         j.wall_s = w;
+        j.recent_rate = rate;
       }
     }
   }
@@ -334,6 +342,7 @@ class Runner {
   double rate_of(const Job& j) const {
     auto own = [](const Job& x) -> double {
       if (x.status == Status::kDone && x.step > 0 && x.done_wall_s > 0) return x.done_wall_s / x.step;
+      if (x.status == Status::kRunning && std::isfinite(x.recent_rate) && x.recent_rate > 0) return x.recent_rate;
       if (x.status == Status::kRunning && x.step > 0 && x.wall_s > 0) return x.wall_s / x.step;
       return -1;
     };

@@ -1,0 +1,373 @@
+// `vild experiment run|report|status`: specs, the runner end to end (interrupted and resumed),
+// and the report's statistics against hand-computed values
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "tests/tools/test_util.h"
+#include "tools/experiment/run_files.h"
+#include "tools/experiment/spec.h"
+#include "vild/error.h"
+#include "vild/json.h"
+#include "vild/run_dir.h"
+
+namespace vild {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_vild;
+
+const std::string kSpecDir = std::string(VILD_BUILD_DIR) + "/../tools/experiments";
+
+std::string fresh_dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("vild_exp_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d.string();
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  make_dirs(fs::path(path).parent_path().string());
+  std::ofstream(path) << text;
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool has_matplotlib() {
+  return test::run_shell("(/usr/bin/python3 -c 'import matplotlib' || python3 -c 'import matplotlib') "
+                         ">/dev/null 2>&1").exit_code == 0;
+}
+
+// processes whose command line mentions `needle` (the runner's children of one test directory)
+int processes_mentioning(const std::string& needle) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator("/proc")) {
+    const std::string name = e.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos || std::stoi(name) == ::getpid()) continue;
+    std::string cmd = read_file(e.path().string() + "/cmdline");
+    for (auto& c : cmd)
+      if (c == '\0') c = ' ';
+    if (cmd.find(needle) != std::string::npos && cmd.find("experiment") == std::string::npos) ++n;
+  }
+  return n;
+}
+
+// ---------------------------------------------------------------- specs
+
+TEST(ExperimentSpec, ExpandsRunsSeedMajorWithDataDrivenArguments) {
+  const Json j = Json::parse(R"J({
+    "name": "t", "seeds": [1, 2], "steps": 100, "levels": [0.01, 0.5],
+    "common_args": {"train": ["--quiet", "--eval-every", 10], "bc": ["--torch-threads", "1"]},
+    "tasks": [{"id": "n", "env": "Pendulum-v0", "noise": "normal",
+               "demos": {"dir": "${data}/${env}", "pattern": "${env}_TRAJ-N1000_${noise}${level}.h5"}}],
+    "methods": [{"id": "vild", "name": "VILD (IS)", "args": ["--method", "vild", "--demos", "${demos}", "--x", "${seed}"]},
+                {"id": "bc", "command": "bc", "steps": 7, "args": ["--method", "bc"]}]})J");
+  const auto spec = experiment::parse_spec(j, {"/data", "/out", "/spec"});
+  ASSERT_EQ(spec.tasks.size(), 1u);
+  EXPECT_EQ(spec.tasks[0].demos, (std::vector<std::string>{"/data/Pendulum-v0/Pendulum-v0_TRAJ-N1000_normal0.01.h5",
+                                                           "/data/Pendulum-v0/Pendulum-v0_TRAJ-N1000_normal0.50.h5"}));
+  // normal noise of std sigma_k: the true covariance is sigma_k^2
+  ASSERT_EQ(spec.tasks[0].cov_true.size(), 2u);
+  EXPECT_NEAR(spec.tasks[0].cov_true[1], 0.25, 1e-12);
+  const auto runs = experiment::expand_runs(spec, "/out");
+  ASSERT_EQ(runs.size(), 4u);
+  EXPECT_EQ(runs[0].id, "n/vild/seed1");
+  EXPECT_EQ(runs[1].id, "n/bc/seed1");
+  EXPECT_EQ(runs[2].id, "n/vild/seed2");
+  EXPECT_EQ(runs[0].dir, "/out/runs/n/vild/seed1");
+  EXPECT_EQ(runs[0].start_args,
+            (std::vector<std::string>{"train", "--env", "Pendulum-v0", "--steps", "100", "--seed", "1", "--out",
+                                      "/out/runs/n/vild/seed1", "--quiet", "--eval-every", "10", "--method", "vild",
+                                      "--demos", "/data/Pendulum-v0/Pendulum-v0_TRAJ-N1000_normal0.01.h5",
+                                      "/data/Pendulum-v0/Pendulum-v0_TRAJ-N1000_normal0.50.h5", "--x", "1"}));
+  EXPECT_EQ(runs[0].resume_args[7], "--resume");
+  EXPECT_EQ(runs[0].resume_args[8], "/out/runs/n/vild/seed1");
+  EXPECT_EQ(runs[1].steps, 7);
+  EXPECT_EQ(runs[1].start_args[0], "bc");
+  EXPECT_EQ(runs[1].start_args[9], "--torch-threads");
+}
+
+TEST(ExperimentSpec, RejectsMistakesClearly) {
+  auto parse = [](const std::string& text) { return experiment::parse_spec(Json::parse(text), {"/d", "/o", "/s"}); };
+  const std::string ok_tail = R"J("tasks": [{"id": "a", "env": "Pendulum-v0"}], "methods": [{"id": "m"}])J";
+  try {
+    parse(R"J({"name": "t", "seeds": [1], "steps": 1, "stpes": 3, )J" + ok_tail + "}");
+    FAIL() << "no error for an unknown key";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'stpes'"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse(R"J({"name": "t", "seeds": [], "steps": 1, )J" + ok_tail + "}"), Error);
+  EXPECT_THROW(parse(R"J({"name": "t/x", "seeds": [1], "steps": 1, )J" + ok_tail + "}"), Error);
+  EXPECT_THROW(parse(R"J({"name": "t", "seeds": [1], "steps": 1, "tasks": [{"id": "a", "env": "E"}],
+                         "methods": [{"id": "m", "command": "eval"}]})J"),
+               Error);
+  // ${demos} without data, and an unknown variable
+  EXPECT_THROW(experiment::expand_runs(parse(R"J({"name": "t", "seeds": [1], "steps": 1, "tasks": [{"id": "a", "env": "E"}],
+                         "methods": [{"id": "m", "args": ["--demos", "${demos}"]}]})J"), "/o"),
+               Error);
+  EXPECT_THROW(experiment::expand_runs(parse(R"J({"name": "t", "seeds": [1], "steps": 1, "tasks": [{"id": "a", "env": "E"}],
+                         "methods": [{"id": "m", "args": ["${nope}"]}]})J"), "/o"),
+               Error);
+}
+
+TEST(ExperimentSpec, EveryRepositorySpecParses) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(kSpecDir)) {
+    if (e.path().extension() != ".json") continue;
+    SCOPED_TRACE(e.path().string());
+    const auto spec = experiment::load_spec(e.path().string(), {"/data", "/out", ""});
+    EXPECT_EQ(spec.name + ".json", e.path().filename().string());
+    const auto runs = experiment::expand_runs(spec, "/out");
+    EXPECT_EQ(runs.size(), spec.tasks.size() * spec.methods.size() * spec.seeds.size());
+    ++n;
+  }
+  EXPECT_GE(n, 10);  // the paper's figures/tables, tiny and quickstart
+}
+
+// ---------------------------------------------------------------- report statistics
+
+// a fake finished run: progress.csv rows (step, eval_return_mean[, extra columns]) and a summary
+void fake_run(const std::string& dir, const std::vector<std::string>& extra_cols,
+              const std::vector<std::vector<double>>& rows) {
+  std::string csv = "step,wall_s,eval_return_mean,eval_return_se";
+  for (const auto& c : extra_cols) csv += "," + c;
+  csv += "\n";
+  for (const auto& r : rows) {
+    csv += std::to_string(static_cast<int>(r[0])) + ",1.0";
+    for (size_t i = 1; i < r.size(); ++i) {
+      csv += "," + (std::isnan(r[i]) ? std::string() : std::to_string(r[i]));
+      if (i == 1) csv += ",0";
+    }
+    csv += "\n";
+  }
+  write_file(dir + "/progress.csv", csv);
+  write_file(dir + "/summary.json", R"J({"final_score": 0, "steps": 300, "wall_s": 1})J");
+}
+
+TEST(ExperimentReport, StatisticsMatchHandComputedValues) {
+  const std::string d = fresh_dir("stats");
+  write_file(d + "/spec.json", R"J({
+    "name": "stats", "seeds": [1, 2, 3], "steps": 300, "final_window": 2, "levels": [0.01, 0.05, 0.1],
+    "tasks": [{"id": "t", "name": "Task T", "env": "Pendulum-v0", "noise": "normal"}],
+    "methods": [{"id": "a", "name": "Method A"}, {"id": "b", "name": "Method B"}, {"id": "c", "name": "Method C"},
+                {"id": "d", "name": "Method D"}]})J");
+  // final score per seed = mean of the last 2 evaluations (the first rows must not count)
+  // A: (100+110)/2=105, (90+100)/2=95, (120+130)/2=125 -> mean 108.333, s.e. np.std/sqrt(3) = 7.2008
+  // B: 40, 50, 45 -> 45 +- 2.3570;  C: 100, 118, 112 -> 110 +- 4.3205 (the best)
+  // t-tests vs C (scipy.stats.ttest_ind): A p = 0.8791221782400538 (bold), B p = 0.00041938344955858784
+  const std::vector<std::vector<double>> a = {{100, 110}, {90, 100}, {120, 130}};
+  const std::vector<std::vector<double>> b_ctx0 = {{10, 20}, {80, 90}, {30, 30}}, b_ctx1 = {{60, 70}, {0, 0}, {50, 40}};
+  const std::vector<std::vector<double>> b = {{35, 45}, {50, 50}, {40, 50}}, c = {{95, 105}, {120, 116}, {110, 114}};
+  // A's covariance estimates (last row) vs the truth 1e-4, 2.5e-3, 1e-2: Spearman 1, 0.5, 1 -> 0.8333
+  const std::vector<std::vector<double>> cov = {{0.02, 0.03, 0.5}, {0.04, 0.03, 0.3}, {0.03, 0.06, 0.4}};
+  for (int s = 0; s < 3; ++s) {
+    const std::string seed = "/seed" + std::to_string(s + 1);
+    fake_run(d + "/runs/t/a" + seed, {"cov_k0", "cov_k1", "cov_k2"},
+             {{0, -1000, 1, 1, 1}, {100, -500, 1, 1, 1}, {200, a[s][0], 1, 1, 1},
+              {300, a[s][1], cov[s][0], cov[s][1], cov[s][2]}});
+    // B is InfoGAIL-like: per-context returns; best context per seed: 65, 85, 45 -> 65 +- 9.4281
+    fake_run(d + "/runs/t/b" + seed, {"ctx_return_c0", "ctx_return_c1"},
+             {{0, -900, -900, -900}, {100, -800, -800, -800}, {200, b[s][0], b_ctx0[s][0], b_ctx1[s][0]},
+              {300, b[s][1], b_ctx0[s][1], b_ctx1[s][1]}});
+    fake_run(d + "/runs/t/c" + seed, {}, {{0, -700}, {100, -600}, {200, c[s][0]}, {300, c[s][1]}});
+  }
+  // D: one finished seed only, and an unfinished one (not scored by default)
+  fake_run(d + "/runs/t/d/seed1", {}, {{0, 1}, {100, 2}, {200, 3}, {300, 4}});
+  write_file(d + "/runs/t/d/seed2/progress.csv", "step,wall_s,eval_return_mean\n0,1,500\n");
+
+  const auto r = run_vild("experiment report " + d + " --no-plots");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto csv = experiment::read_csv(d + "/report/results.csv");
+  ASSERT_EQ(csv.rows.size(), 4u) << read_file(d + "/report/results.csv");
+  const auto col = [&](const std::string& name, size_t row) { return csv.rows[row][csv.col(name)]; };
+  EXPECT_NEAR(col("final_mean", 0), 108.33333333333333, 1e-9);
+  EXPECT_NEAR(col("final_se", 0), 7.200822998230957, 1e-9);
+  EXPECT_NEAR(col("p_vs_best", 0), 0.8791221782400538, 1e-9);
+  EXPECT_EQ(col("bold", 0), 1);
+  EXPECT_EQ(col("best", 0), 0);
+  EXPECT_NEAR(col("final_mean", 1), 45.0, 1e-9);
+  EXPECT_NEAR(col("final_se", 1), 2.3570226039551585, 1e-9);
+  EXPECT_NEAR(col("p_vs_best", 1), 0.00041938344955858784, 1e-12);
+  EXPECT_EQ(col("bold", 1), 0);
+  EXPECT_NEAR(col("best_context_mean", 1), 65.0, 1e-9);
+  EXPECT_NEAR(col("best_context_se", 1), 9.428090415820634, 1e-9);
+  EXPECT_NEAR(col("final_mean", 2), 110.0, 1e-9);
+  EXPECT_NEAR(col("final_se", 2), 4.320493798938574, 1e-9);
+  EXPECT_EQ(col("best", 2), 1);
+  EXPECT_EQ(col("seeds_scored", 3), 1);  // D: one seed; a t-test needs two
+  EXPECT_NEAR(col("final_mean", 3), 3.5, 1e-9);
+  EXPECT_TRUE(std::isnan(col("p_vs_best", 3)));
+
+  const auto cv = experiment::read_csv(d + "/report/covariance.csv");
+  ASSERT_EQ(cv.rows.size(), 3u);
+  EXPECT_NEAR(cv.rows[0][cv.col("cov_true")], 1e-4, 1e-12);
+  EXPECT_NEAR(cv.rows[0][cv.col("estimate_mean")], 0.03, 1e-9);
+  EXPECT_NEAR(cv.rows[0][cv.col("estimate_se")], 0.0047140452079103175, 1e-9);
+  EXPECT_NEAR(cv.rows[2][cv.col("estimate_mean")], 0.4, 1e-9);
+  EXPECT_NEAR(cv.rows[0][cv.col("spearman_mean")], (1.0 + 0.5 + 1.0) / 3, 1e-9);
+
+  // curves: the mean over seeds at every step; D's unfinished seed still draws its curve
+  const auto cu = experiment::read_csv(d + "/report/curves.csv");
+  bool found = false;
+  for (const auto& row : cu.rows)
+    if (row[cu.col("step")] == 300 && row[cu.col("n")] == 3 && std::fabs(row[cu.col("mean")] - (110 + 100 + 130) / 3.0) < 1e-9)
+      found = true;
+  EXPECT_TRUE(found) << read_file(d + "/report/curves.csv");
+
+  // the paper's table format: a row per task, a column per method (+ InfoGAIL's best context)
+  const std::string md = read_file(d + "/report/results.md");
+  EXPECT_NE(md.find("| task / data | Method A | Method B mean / best context | Method C | Method D |"),
+            std::string::npos) << md;
+  EXPECT_NE(md.find("| Task T | **108 ± 7.2** | 45.0 ± 2.4 / 65.0 ± 9.4 | **110 ± 4.3** | 3.5 ± 0.000 (1/3 seeds) |"),
+            std::string::npos) << md;
+  EXPECT_NE(md.find("Spearman rank correlation with the true covariance 0.833"), std::string::npos) << md;
+
+  // --include-unfinished scores D's second seed on its evaluations so far: (3.5 + 500) / 2
+  ASSERT_EQ(run_vild("experiment report " + d + " --no-plots --include-unfinished --out " + d + "/rep2").exit_code, 0);
+  const auto csv2 = experiment::read_csv(d + "/rep2/results.csv");
+  EXPECT_NEAR(csv2.rows[3][csv2.col("final_mean")], (3.5 + 500) / 2, 1e-9);
+  fs::remove_all(d);
+}
+
+// ---------------------------------------------------------------- the runner end to end
+
+TEST(ExperimentRun, TinySpecRunsIsInterruptedResumesAndReports) {
+  const std::string d = fresh_dir("tiny");
+  const std::string spec = kSpecDir + "/tiny.json";
+  // dry run: every run is new
+  auto r = run_vild("experiment run " + spec + " --out " + d + " --jobs 2 --dry-run");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("pendulum/sac/seed2"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d));
+
+  // start the runner, stop it (SIGTERM) once a SAC run has a checkpoint and no summary yet
+  const std::string vild = std::string(VILD_BUILD_DIR) + "/vild";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string log = d + ".runner1.log";
+    if (!freopen(log.c_str(), "w", stdout)) _exit(126);
+    dup2(fileno(stdout), STDERR_FILENO);
+    execl(vild.c_str(), vild.c_str(), "experiment", "run", spec.c_str(), "--out", d.c_str(), "--jobs", "2",
+          "--plain", "--status-every", "1", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  bool interrupted_one = false;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(90);
+  while (std::chrono::steady_clock::now() < deadline && !interrupted_one) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    for (const char* s : {"seed1", "seed2"}) {
+      const std::string run = d + "/runs/pendulum/sac/" + s;
+      if (experiment::run_state(run) != experiment::RunState::kInterrupted) continue;
+      double step = 0, wall = 0;
+      if (experiment::last_progress(run, &step, &wall) && step >= 1000 && step <= 2250) interrupted_one = true;
+    }
+  }
+  ASSERT_TRUE(interrupted_one) << "no SAC run reached a checkpoint in time:\n" << read_file(d + ".runner1.log");
+  kill(pid, SIGTERM);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  const std::string log1 = read_file(d + ".runner1.log");
+  ASSERT_TRUE(WIFEXITED(status)) << log1;
+  EXPECT_EQ(WEXITSTATUS(status), 130) << log1;
+  EXPECT_NE(log1.find("stopping (SIGTERM)"), std::string::npos) << log1;
+  EXPECT_EQ(processes_mentioning(d + "/runs/"), 0) << "the runner left children behind";
+  const Json state = read_json_file(d + "/state.json");
+  EXPECT_FALSE(state.at("active").as_bool());
+  EXPECT_EQ(state.at("running").as_int(), 0);
+  int left = 0;
+  for (const auto& run : state.at("runs").as_array()) left += run.at("status").as_string() != "done";
+  EXPECT_GE(left, 1);
+  r = run_vild("experiment status " + d);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("runner not running"), std::string::npos) << r.output;
+
+  // the same command again: finished runs are skipped, the interrupted one is resumed
+  r = run_vild("experiment run " + spec + " --out " + d + " --jobs 2 --plain");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("to resume"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("resume pendulum/sac/seed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("4/4 done"), std::string::npos) << r.output;
+  for (const char* m : {"trpo", "sac"})
+    for (const char* s : {"seed1", "seed2"}) {
+      const std::string run = d + "/runs/pendulum/" + m + "/" + s;
+      SCOPED_TRACE(run);
+      ASSERT_EQ(experiment::run_state(run), experiment::RunState::kFinished);
+      const auto steps = experiment::read_csv(run + "/progress.csv").column("step");
+      ASSERT_EQ(steps.size(), 13u);  // 0, 250, ..., 3000: no row lost or repeated by the resume
+      for (size_t i = 0; i < steps.size(); ++i) EXPECT_EQ(steps[i], 250.0 * i);
+    }
+  // a third time: nothing to do
+  r = run_vild("experiment run " + spec + " --out " + d + " --jobs 2 --plain");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("(4 finished earlier, 0 to resume, 0 new)"), std::string::npos) << r.output;
+
+  // the report: rows, columns and figure files
+  r = run_vild("experiment report " + d);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string md = read_file(d + "/report/results.md");
+  EXPECT_NE(md.find("| task / data | TRPO | SAC |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| Pendulum (RL) |"), std::string::npos) << md;
+  EXPECT_NE(md.find("Runs finished: 4 of 4"), std::string::npos) << md;
+  const auto csv = experiment::read_csv(d + "/report/results.csv");
+  ASSERT_EQ(csv.rows.size(), 2u);
+  for (const char* c : {"task", "method", "seeds_scored", "final_mean", "final_se", "p_vs_best", "best", "bold"})
+    EXPECT_GE(csv.col(c), 0) << c;
+  for (const auto& row : csv.rows) {
+    EXPECT_EQ(row[csv.col("seeds_scored")], 2);
+    EXPECT_TRUE(std::isfinite(row[csv.col("final_mean")]));
+    EXPECT_GT(row[csv.col("final_mean")], -2000);  // Pendulum returns lie in about [-1900, 0]
+    EXPECT_LT(row[csv.col("final_mean")], 0);
+  }
+  if (has_matplotlib()) {
+    for (const char* ext : {".png", ".svg"})
+      EXPECT_TRUE(fs::exists(d + "/report/figures/curves_pendulum" + ext)) << r.output;
+    EXPECT_NE(md.find("![curves_pendulum.png](figures/curves_pendulum.png)"), std::string::npos) << md;
+  } else {
+    EXPECT_NE(r.output.find("figures skipped"), std::string::npos) << r.output;
+  }
+  fs::remove_all(d);
+  fs::remove(d + ".runner1.log");
+}
+
+TEST(ExperimentRun, FailedRunIsReportedAndOthersFinish) {
+  const std::string d = fresh_dir("fail");
+  write_file(d + ".json", R"J({
+    "name": "failing", "seeds": [1], "steps": 600,
+    "common_args": {"train": ["--quiet", "--torch-threads", "1", "--threads", "1", "--eval-every", "200",
+                              "--eval-episodes", "1", "--algo", "trpo", "--trpo.batch-size", "200"]},
+    "tasks": [{"id": "p", "env": "Pendulum-v0"}],
+    "methods": [{"id": "ok"}, {"id": "bad", "args": ["--no-such-option"]}]})J");
+  const auto r = run_vild("experiment run " + d + ".json --out " + d + " --jobs 2 --plain");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("FAILED p/bad/seed1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("no-such-option"), std::string::npos) << r.output;  // the log's tail
+  EXPECT_EQ(experiment::run_state(d + "/runs/p/ok/seed1"), experiment::RunState::kFinished);
+  // missing data is caught before anything starts
+  write_file(d + "b.json", R"J({"name": "nodata", "seeds": [1], "steps": 10,
+    "tasks": [{"id": "p", "env": "Pendulum-v0", "demos": ["/nonexistent/x.h5"]}],
+    "methods": [{"id": "m", "args": ["--demos", "${demos}"]}]})J");
+  const auto r2 = run_vild("experiment run " + d + "b.json --out " + d + "b --plain");
+  EXPECT_EQ(r2.exit_code, 1) << r2.output;
+  EXPECT_NE(r2.output.find("/nonexistent/x.h5' not found"), std::string::npos) << r2.output;
+  EXPECT_FALSE(fs::exists(d + "b"));
+  fs::remove_all(d);
+  fs::remove(d + ".json");
+  fs::remove(d + "b.json");
+}
+
+}  // namespace
+}  // namespace vild
