@@ -67,6 +67,16 @@ PolicySample GaussianPolicyImpl::sample_full(const at::Tensor& obs, bool antithe
   return s;
 }
 
+at::Tensor GaussianPolicyImpl::sample_action(const at::Tensor& obs,
+                                             c10::optional<at::Generator> gen) {
+  at::Tensor h = trunk_->forward(obs);
+  at::Tensor mean = fast_tanh(mean_head_->forward(h));
+  at::Tensor eps = at::randn(mean.sizes(), std::move(gen), mean.options());
+  // sigma * eps as in sample_full (kFree: sigma of the [1, d_a] vector, broadcast)
+  at::Tensor log_std = log_std_head_ ? log_std_head_->forward(h) : log_std_;
+  return mean + at::exp(at::clamp(log_std, kLogStdMin, kLogStdMax)) * eps;
+}
+
 at::Tensor GaussianPolicyImpl::log_prob(const at::Tensor& obs, const at::Tensor& act) {
   GaussianParams p = forward(obs);
   return gaussian_log_prob(act, p.mean, p.log_std);

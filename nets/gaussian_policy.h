@@ -70,6 +70,9 @@ struct GaussianPolicyImpl : torch::nn::Module {
   /// the reference's sample_full(s, symmetric): B or 2B rows (see PolicySample)
   PolicySample sample_full(const at::Tensor& obs, bool antithetic,
                            c10::optional<at::Generator> gen = c10::nullopt);
+  /// only the action of sample(obs, gen) (the same draw from the same generator state, without
+  /// the log-prob and bookkeeping): what an env step needs
+  at::Tensor sample_action(const at::Tensor& obs, c10::optional<at::Generator> gen = c10::nullopt);
   /// log pi(act | obs) [B], act treated as the raw Gaussian sample
   at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act);
   /// the evaluation action: the mean [B, d_a]

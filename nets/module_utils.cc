@@ -2,7 +2,11 @@
 
 #include <ATen/Functions.h>
 #include <c10/core/GradMode.h>
+#include <c10/util/string_utils.h>
+#include <torch/optim/adam.h>
 
+#include <cmath>
+#include <memory>
 #include <vector>
 
 #include "vild/error.h"
@@ -69,6 +73,110 @@ void soft_update(torch::nn::Module& target, const torch::nn::Module& source, dou
   auto t = target.parameters(), s = source.parameters();
   check_same(t, s, "soft_update");
   for (size_t i = 0; i < t.size(); ++i) t[i].lerp_(s[i], tau);
+}
+
+namespace {
+
+// the element-wise arithmetic of torch::optim::Adam::step (libtorch 1.13) for float32:
+//   exp_avg.mul_(b1).add_(g, 1 - b1); exp_avg_sq.mul_(b2).addcmul_(g, g, 1 - b2);
+//   denom = (exp_avg_sq.sqrt() / sqrt(bc2)).add_(eps); p.addcdiv_(exp_avg, denom, -lr / bc1)
+// every scalar is rounded to float as ATen does; fp contraction is off so that each product
+// and sum is rounded as in the separate kernels (add_ with alpha is an fmadd in ATen's kernel)
+struct AdamScalars {
+  float b1, a1, b2, a2, sqrt_bc2, eps, neg_step, wd;
+};
+
+#define VILD_ADAM_BODY                                   \
+  for (int64_t i = 0; i < n; ++i) {                      \
+    float gi = g[i];                                     \
+    if (c.wd != 0.0f) gi = std::fma(p[i], c.wd, gi);     \
+    m[i] = std::fma(gi, c.a1, m[i] * c.b1);              \
+    v[i] = v[i] * c.b2 + c.a2 * gi * gi;                 \
+    const float denom = std::sqrt(v[i]) / c.sqrt_bc2 + c.eps; \
+    p[i] = p[i] + c.neg_step * m[i] / denom;             \
+  }
+
+__attribute__((target("avx2,fma"), optimize("fp-contract=off", "no-math-errno",
+                                             "tree-vectorize"))) void
+adam_kernel_avx2(float* __restrict p, const float* __restrict g, float* __restrict m,
+                 float* __restrict v, int64_t n, AdamScalars c) {
+  VILD_ADAM_BODY
+}
+
+__attribute__((optimize("fp-contract=off", "no-math-errno"))) void adam_kernel_generic(
+    float* __restrict p, const float* __restrict g, float* __restrict m, float* __restrict v,
+    int64_t n, AdamScalars c) {
+  VILD_ADAM_BODY
+}
+#undef VILD_ADAM_BODY
+
+void adam_kernel(float* p, const float* g, float* m, float* v, int64_t n, const AdamScalars& c) {
+  static const bool avx2 = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  if (avx2) {
+    adam_kernel_avx2(p, g, m, v, n, c);
+  } else {
+    adam_kernel_generic(p, g, m, v, n, c);
+  }
+}
+
+bool fusable(const at::Tensor& t) {
+  return t.defined() && t.scalar_type() == at::kFloat && t.device().is_cpu() &&
+         t.is_contiguous();
+}
+
+}  // namespace
+
+void adam_step(torch::optim::Adam& optim) {
+  c10::NoGradGuard no_grad;
+  auto& states = optim.state();
+  for (auto& group : optim.param_groups()) {
+    auto& options = static_cast<torch::optim::AdamOptions&>(group.options());
+    if (options.amsgrad()) {
+      optim.step();
+      return;
+    }
+    for (const auto& p : group.params()) {
+      if (!fusable(p) || (p.grad().defined() && !fusable(p.grad()))) {
+        optim.step();
+        return;
+      }
+    }
+  }
+  for (auto& group : optim.param_groups()) {
+    auto& options = static_cast<torch::optim::AdamOptions&>(group.options());
+    const double beta1 = std::get<0>(options.betas()), beta2 = std::get<1>(options.betas());
+    for (auto& p : group.params()) {
+      const at::Tensor& grad = p.grad();
+      if (!grad.defined()) continue;
+      const std::string key = c10::guts::to_string(p.unsafeGetTensorImpl());
+      auto it = states.find(key);
+      if (it == states.end()) {
+        auto st = std::make_unique<torch::optim::AdamParamState>();
+        st->step(0);
+        st->exp_avg(at::zeros_like(p, at::MemoryFormat::Preserve));
+        st->exp_avg_sq(at::zeros_like(p, at::MemoryFormat::Preserve));
+        it = states.emplace(key, std::move(st)).first;
+      }
+      auto& st = static_cast<torch::optim::AdamParamState&>(*it->second);
+      at::Tensor& m = st.exp_avg();
+      at::Tensor& v = st.exp_avg_sq();
+      if (!fusable(m) || !fusable(v)) {
+        m = m.contiguous();
+        v = v.contiguous();
+      }
+      st.step(st.step() + 1);
+      const double bc1 = 1 - std::pow(beta1, st.step());
+      const double bc2 = 1 - std::pow(beta2, st.step());
+      const double step_size = options.lr() / bc1;
+      const AdamScalars c{static_cast<float>(beta1),         static_cast<float>(1 - beta1),
+                          static_cast<float>(beta2),         static_cast<float>(1 - beta2),
+                          static_cast<float>(std::sqrt(bc2)), static_cast<float>(options.eps()),
+                          static_cast<float>(-step_size),
+                          static_cast<float>(options.weight_decay())};
+      adam_kernel(p.data_ptr<float>(), grad.data_ptr<float>(), m.data_ptr<float>(),
+                  v.data_ptr<float>(), p.numel(), c);
+    }
+  }
 }
 
 }  // namespace vild::nets

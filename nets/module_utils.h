@@ -6,6 +6,10 @@
 
 #include <cstdint>
 
+namespace torch::optim {
+class Adam;
+}  // namespace torch::optim
+
 namespace vild::nets {
 
 /// number of scalar parameters of a module
@@ -25,5 +29,14 @@ void hard_update(torch::nn::Module& target, const torch::nn::Module& source);
 
 /// target <- (1 - tau) target + tau source (polyak averaging, spec §3.4)
 void soft_update(torch::nn::Module& target, const torch::nn::Module& source, double tau);
+
+/// one step of `optim`, equivalent to optim.step() (same formulas, same state objects: the
+/// optimiser's exp_avg / exp_avg_sq / step, so checkpoints and later optim.step() calls are
+/// unaffected) but as one fused pass per parameter over raw float32 memory instead of ~8 ATen
+/// ops plus two state look-ups per parameter (the small nets of the reference make Adam's
+/// per-op overhead a large part of an update). Falls back to optim.step() for amsgrad and for
+/// parameters that are not contiguous float32 CPU tensors. Agrees with optim.step() to float
+/// rounding (tests/nets/critics_test.cc).
+void adam_step(torch::optim::Adam& optim);
 
 }  // namespace vild::nets

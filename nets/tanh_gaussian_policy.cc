@@ -32,6 +32,11 @@ PolicySample TanhGaussianPolicyImpl::sample(const at::Tensor& obs,
   return squash(gaussian_->sample_full(obs, false, std::move(gen)));
 }
 
+at::Tensor TanhGaussianPolicyImpl::sample_action(const at::Tensor& obs,
+                                                 c10::optional<at::Generator> gen) {
+  return at::tanh(gaussian_->sample_action(obs, std::move(gen)));
+}
+
 PolicySample TanhGaussianPolicyImpl::sample_full(const at::Tensor& obs, bool antithetic,
                                                  c10::optional<at::Generator> gen) {
   return squash(gaussian_->sample_full(obs, antithetic, std::move(gen)));

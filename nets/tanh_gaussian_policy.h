@@ -30,6 +30,8 @@ struct TanhGaussianPolicyImpl : torch::nn::Module {
 
   /// one reparameterised draw per row: action = tanh(mean + sigma * eps)
   PolicySample sample(const at::Tensor& obs, c10::optional<at::Generator> gen = c10::nullopt);
+  /// only the action of sample(obs, gen): tanh(mean + sigma eps), the same draw
+  at::Tensor sample_action(const at::Tensor& obs, c10::optional<at::Generator> gen = c10::nullopt);
   /// sample_full(s, symmetric) of spec §1.1/§3.4 (B or 2B rows, see PolicySample)
   PolicySample sample_full(const at::Tensor& obs, bool antithetic,
                            c10::optional<at::Generator> gen = c10::nullopt);

@@ -5,7 +5,9 @@
 #include <ATen/TensorOperators.h>
 #include <c10/core/GradMode.h>
 #include <gtest/gtest.h>
+#include <torch/optim/adam.h>
 
+#include <algorithm>
 #include <vector>
 
 #include "nets/module_utils.h"
@@ -72,6 +74,40 @@ TEST_F(CriticsTest, HardAndSoftUpdates) {
   EXPECT_TRUE(at::equal(a->forward(s, act).q1, b->forward(s, act).q1));
   TwinQ c(3, 1, std::vector<int64_t>{9});
   EXPECT_THROW(hard_update(*a, *c), vild::Error);
+}
+
+// the fused Adam step against torch::optim::Adam::step on identical nets and gradients
+TEST_F(CriticsTest, FusedAdamStepMatchesTorchAdam) {
+  for (double wd : {0.0, 1e-2}) {
+    TwinQ a(5, 2, std::vector<int64_t>{13, 7}), b(5, 2, std::vector<int64_t>{13, 7});
+    hard_update(*b, *a);
+    const at::Tensor start = flat_parameters(*b);
+    torch::optim::Adam oa(a->parameters(), torch::optim::AdamOptions(1e-2).weight_decay(wd));
+    torch::optim::Adam ob(b->parameters(), torch::optim::AdamOptions(1e-2).weight_decay(wd));
+    double max_diff = 0;
+    for (int step = 0; step < 20; ++step) {
+      at::Tensor s = at::randn({9, 5}), act = at::randn({9, 2});
+      for (auto* pair : {&oa, &ob}) pair->zero_grad();
+      a->forward(s, act).q1.square().mean().backward();
+      b->forward(s, act).q1.square().mean().backward();
+      oa.step();
+      adam_step(ob);
+      max_diff = std::max(max_diff,
+                          (flat_parameters(*a) - flat_parameters(*b)).abs().max().item<double>());
+    }
+    // same formulas in float: at most a rounding difference per step (0 when bit-identical)
+    EXPECT_LE(max_diff, 1e-6) << "weight decay " << wd;
+    EXPECT_GT((flat_parameters(*b) - start).abs().max().item<double>(), 1e-2);  // it moved
+    // the state is the optimiser's own: a later torch step continues from it identically
+    for (auto* o : {&oa, &ob}) o->zero_grad();
+    at::Tensor s = at::randn({9, 5}), act = at::randn({9, 2});
+    a->forward(s, act).q2.sum().backward();
+    b->forward(s, act).q2.sum().backward();
+    oa.step();
+    ob.step();
+    EXPECT_LE((flat_parameters(*a) - flat_parameters(*b)).abs().max().item<double>(),
+              max_diff + 1e-6);
+  }
 }
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "nets/gaussian.h"
+#include "nets/tanh_gaussian_policy.h"
 #include "vild/error.h"
 
 namespace vild::nets {
@@ -155,6 +156,29 @@ TEST_F(GaussianPolicyTest, GeneratorMakesSamplesReproducible) {
   auto g1 = at::make_generator<at::CPUGeneratorImpl>(7);
   auto g2 = at::make_generator<at::CPUGeneratorImpl>(7);
   EXPECT_TRUE(at::equal(p->sample(obs, g1).action, p->sample(obs, g2).action));
+}
+
+// the env-step fast path draws the same action as sample() from the same generator state,
+// for both std parametrisations and the squashed policy, and leaves the generator in step
+TEST_F(GaussianPolicyTest, SampleActionEqualsSample) {
+  for (StdMode mode : {StdMode::kFree, StdMode::kStateDependent}) {
+    GaussianPolicy p(GaussianPolicyOptions(4, 3).hidden({8, 5}).std_mode(mode).log_std_init(-0.7));
+    at::Tensor obs = at::randn({6, 4});
+    auto g1 = at::make_generator<at::CPUGeneratorImpl>(11);
+    auto g2 = at::make_generator<at::CPUGeneratorImpl>(11);
+    c10::NoGradGuard no_grad;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(at::equal(p->sample(obs, g1).action, p->sample_action(obs, g2)));
+    }
+  }
+  TanhGaussianPolicy t(tanh_gaussian_options(4, 2).hidden({8}));
+  at::Tensor obs = at::randn({5, 4});
+  auto g1 = at::make_generator<at::CPUGeneratorImpl>(3);
+  auto g2 = at::make_generator<at::CPUGeneratorImpl>(3);
+  c10::NoGradGuard no_grad;
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_TRUE(at::equal(t->sample(obs, g1).action, t->sample_action(obs, g2)));
+  }
 }
 
 TEST_F(GaussianPolicyTest, SampleGradientsFlowToAllParameters) {
