@@ -101,9 +101,10 @@ int run(int argc, char** argv) {
   add_collect_command(app);
   add_export_command(app);
   add_experiment_command(app);
+  add_bc_command(app);
   std::vector<std::string> args(argv + 1, argv + argc);
   try {
-    if (!args.empty() && args[0] == "train") args = expand_train_config(args);
+    if (!args.empty() && (args[0] == "train" || args[0] == "bc")) args = expand_train_config(args);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "vild: error: %s\n", e.what());
     return 2;

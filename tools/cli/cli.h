@@ -24,8 +24,10 @@ void add_eval_command(CLI::App& app);
 void add_collect_command(CLI::App& app);
 void add_export_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);
+void add_bc_command(CLI::App& app);
 /// `vild bench rl` (tools/cli/bench_rl.cc)
 void add_bench_rl_command(CLI::App& bench);
+void add_bench_vild_command(CLI::App& bench);
 
 /// the known env ids as "A, B, C"
 std::string known_env_ids();

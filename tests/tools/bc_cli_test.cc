@@ -1,0 +1,144 @@
+// `vild bc` end to end on the authors' Pendulum-v0 data: every method writes a complete run
+// directory, --resume continues exactly, usage errors.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "tests/tools/test_util.h"
+#include "vild/json.h"
+#include "vild/run_dir.h"
+
+namespace vild {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_vild;
+
+const fs::path kPendulum = fs::path(VILD_SHARED_DIR) / "datasets/vild/TRAJ_h5/Pendulum-v0";
+
+std::string fresh_dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("vild_bc_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d.string();
+}
+
+std::vector<std::vector<std::string>> read_csv(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    std::vector<std::string> r;
+    std::stringstream ss(line);
+    std::string f;
+    while (std::getline(ss, f, ',')) r.push_back(f);
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+// rows without the wall-clock columns (wall_s, steps_per_s)
+std::vector<std::string> deterministic_rows(const std::string& path) {
+  std::vector<std::string> out;
+  for (const auto& r : read_csv(path)) {
+    std::string kept;
+    for (size_t i = 0; i < r.size(); ++i)
+      if (i != 1 && i != 7) kept += r[i] + ",";
+    out.push_back(kept);
+  }
+  return out;
+}
+
+std::string demos_arg() { return "--demos '" + (kPendulum / "Pendulum-v0_TRAJ-N1000_normal*.h5").string() + "'"; }
+
+#define SKIP_WITHOUT_DATA()                                                           \
+  if (!fs::exists(kPendulum / "Pendulum-v0_TRAJ-N1000_normal0.01.h5"))                \
+  GTEST_SKIP() << kPendulum << " not found (shared datasets absent)"
+
+TEST(BcCli, EveryMethodWritesACompleteRunDirectory) {
+  SKIP_WITHOUT_DATA();
+  for (const std::string method : {"bc", "coteaching", "bcd"}) {
+    const std::string out = fresh_dir(method);
+    const auto r = run_vild("bc --method " + method + " --env Pendulum-v0 " + demos_arg() +
+                            " --steps 300 --eval-every 100 --eval-episodes 2 --bcd.bc-steps 50 "
+                            "--seed 3 --quiet --out " + out);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const RunDir rd{out};
+    ASSERT_TRUE(file_exists(rd.config()));
+    ASSERT_TRUE(file_exists(rd.latest_checkpoint()));
+    const auto rows = read_csv(rd.progress_csv());
+    ASSERT_EQ(rows.size(), 5u) << method;  // header + steps 0, 100, 200, 300
+    const std::vector<std::string> head = {"step", "wall_s", "eval_return_mean", "eval_return_se",
+                                           "eval_return_min", "eval_return_max", "mse_train"};
+    for (size_t i = 0; i < head.size(); ++i) EXPECT_EQ(rows[0][i], head[i]) << method;
+    if (method == "bcd") {
+      ASSERT_EQ(rows[0].size(), 8u + 10u);
+      EXPECT_EQ(rows[0][8], "cov_k0");
+      EXPECT_EQ(rows[0][17], "cov_k9");
+    }
+    EXPECT_EQ(rows[4][0], "300");
+    for (size_t i = 1; i < rows.size(); ++i) {
+      ASSERT_EQ(rows[i].size(), rows[0].size());
+      for (const auto& f : rows[i]) EXPECT_FALSE(f.empty()) << method << " row " << i;
+      const double ret = std::stod(rows[i][2]);
+      EXPECT_TRUE(ret < 0 && ret > -2000) << ret;  // Pendulum returns lie in (-1700, 0]
+    }
+    // the regression makes progress: the MSE at step 300 is below the one at step 0
+    EXPECT_LT(std::stod(rows[4][6]), std::stod(rows[1][6])) << method;
+    const Json s = read_json_file(rd.summary_json());
+    for (const char* k : {"final_score", "steps", "wall_s", "method", "env_id", "seed", "config",
+                          "update_ms_per_step"})
+      EXPECT_TRUE(s.contains(k)) << method << " " << k;
+    EXPECT_EQ(s.at("method").as_string(), method);
+    EXPECT_EQ(s.at("steps").as_int(), 300);
+    if (method == "bcd") {
+      for (const char* k : {"cov_estimate", "cov_true", "cov_spearman"}) EXPECT_TRUE(s.contains(k)) << k;
+      EXPECT_EQ(s.at("cov_estimate").as_array().size(), 10u);
+    }
+  }
+}
+
+TEST(BcCli, ResumeContinuesExactly) {
+  SKIP_WITHOUT_DATA();
+  const std::string common = "bc --method bcd --env Pendulum-v0 " + demos_arg() +
+                             " --eval-every 50 --eval-episodes 2 --bcd.bc-steps 20 --seed 5 "
+                             "--checkpoint-every 50 --checkpoint-interval-s 0 --quiet";
+  const std::string ref = fresh_dir("ref"), part = fresh_dir("part");
+  ASSERT_EQ(run_vild(common + " --steps 200 --out " + ref).exit_code, 0);
+  const auto r1 = run_vild(common + " --steps 100 --out " + part);
+  ASSERT_EQ(r1.exit_code, 0) << r1.output;
+  const auto r2 = run_vild("bc --resume " + part + " --steps 200");
+  ASSERT_EQ(r2.exit_code, 0) << r2.output;
+  EXPECT_EQ(deterministic_rows(RunDir{part}.progress_csv()), deterministic_rows(RunDir{ref}.progress_csv()));
+  EXPECT_EQ(read_json_file(RunDir{part}.summary_json()).at("final_score").as_number(),
+            read_json_file(RunDir{ref}.summary_json()).at("final_score").as_number());
+}
+
+TEST(BcCli, DoubleTanhTestActionIsAnOption) {
+  SKIP_WITHOUT_DATA();
+  const std::string out = fresh_dir("dt");
+  const auto r = run_vild("bc --method bc --env Pendulum-v0 " + demos_arg() +
+                          " --steps 10 --eval-every 10 --eval-episodes 2 --test-action double-tanh "
+                          "--quiet --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_EQ(read_json_file(RunDir{out}.summary_json()).at("bc").at("test_action").as_string(), "double-tanh");
+}
+
+TEST(BcCli, UsageErrors) {
+  const auto m = run_vild("bc --method dagger --env Pendulum-v0 --demos x.h5 --out /tmp/x");
+  EXPECT_NE(m.exit_code, 0);
+  EXPECT_NE(m.output.find("dagger"), std::string::npos) << m.output;
+  EXPECT_EQ(run_vild("bc --method bc --env Nope-v0 --demos x.h5 --out /tmp/x").exit_code, 2);
+  const auto r = run_vild("bc --method bc --env Pendulum-v0 --demos /nonexistent/x.h5 --out " +
+                          fresh_dir("missing"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("x.h5"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace vild
