@@ -50,7 +50,8 @@ else
 fi
 
 echo "== [$(elapsed)] 3/4 imitation: VILD (IS), VILD (w/o IS), GAIL, BC ($SPEC, $JOBS at a time)"
-if ! "$VILD" train --help 2>/dev/null | grep -q -- "--method" || ! "$VILD" bc --help >/dev/null 2>&1; then
+train_help=$("$VILD" train --help 2>/dev/null || true)
+if [[ "$train_help" != *"--method"* ]] || ! "$VILD" bc --help >/dev/null 2>&1; then
   echo "quickstart: this vild build has no imitation methods yet (\`vild train --method\`, \`vild bc\`);" >&2
   echo "            the expert and the demonstrations are ready in $OUT; rebuild and rerun to continue." >&2
   exit 1

@@ -113,24 +113,22 @@ bool last_progress(const std::string& run_dir, double* step, double* wall_s, dou
   const auto h = split_line(header);
   const auto si = std::find(h.begin(), h.end(), "step") - h.begin();
   const auto wi = std::find(h.begin(), h.end(), "wall_s") - h.begin();
+  int rows = 0;
   while (std::getline(in, line))
     if (split_line(line).size() == h.size()) {
       prev = last;
       last = line;
+      ++rows;
     }
   if (last.empty() || si >= static_cast<long>(h.size())) return false;
   const bool has_wall = wi < static_cast<long>(h.size());
   const auto f = split_line(last);
   *step = parse_field(f[si]);
   *wall_s = has_wall ? parse_field(f[wi]) : nan;
-  if (recent_rate && has_wall) {
-    if (!prev.empty()) {
-      const auto g = split_line(prev);
-      const double ds = *step - parse_field(g[si]), dw = *wall_s - parse_field(g[wi]);
-      if (ds > 0 && dw >= 0) *recent_rate = dw / ds;
-    } else if (*step > 0) {
-      *recent_rate = *wall_s / *step;
-    }
+  if (recent_rate && has_wall && rows >= 3) {  // rows 0 and 1 may be all warm-up (random actions)
+    const auto g = split_line(prev);
+    const double ds = *step - parse_field(g[si]), dw = *wall_s - parse_field(g[wi]);
+    if (ds > 0 && dw >= 0) *recent_rate = dw / ds;
   }
   return std::isfinite(*step);
 }

@@ -29,9 +29,9 @@ RunState run_state(const std::string& run_dir);
 const char* to_string(RunState s);
 
 /// the latest logged step and wall time of a run (from the last row of progress.csv); false if
-/// none. `recent_rate` (optional): seconds per step between the last two rows (wall_s / step with
-/// one row; NaN when unknown) - the current speed, which the first rows (random actions, warm-up)
-/// do not show
+/// none. `recent_rate` (optional): seconds per step between the last two rows, once there are at
+/// least 3 (NaN before) - the current speed, which the first rows (random actions, warm-up) do not
+/// show
 bool last_progress(const std::string& run_dir, double* step, double* wall_s, double* recent_rate = nullptr);
 
 }  // namespace vild::experiment

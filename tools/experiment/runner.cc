@@ -343,7 +343,6 @@ class Runner {
     auto own = [](const Job& x) -> double {
       if (x.status == Status::kDone && x.step > 0 && x.done_wall_s > 0) return x.done_wall_s / x.step;
       if (x.status == Status::kRunning && std::isfinite(x.recent_rate) && x.recent_rate > 0) return x.recent_rate;
-      if (x.status == Status::kRunning && x.step > 0 && x.wall_s > 0) return x.wall_s / x.step;
       return -1;
     };
     if (own(j) > 0) return own(j);
