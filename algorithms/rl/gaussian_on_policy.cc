@@ -31,7 +31,7 @@ GaussianOnPolicyTrainer::~GaussianOnPolicyTrainer() = default;
 at::Tensor GaussianOnPolicyTrainer::act(const at::Tensor& obs, bool deterministic) {
   c10::NoGradGuard no_grad;
   if (deterministic) return policy_->greedy_action(obs);
-  return policy_->sample(obs, gen_).action;
+  return policy_->sample_action(obs, gen_);
 }
 
 at::Tensor GaussianOnPolicyTrainer::log_prob(const at::Tensor& obs, const at::Tensor& act) {

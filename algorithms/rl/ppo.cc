@@ -74,8 +74,8 @@ Metrics Ppo::update_batch(const TransitionBatch& batch, const at::Tensor& reward
     policy_optim_->zero_grad();
     value_optim_->zero_grad();
     (ploss + vloss).backward();
-    policy_optim_->step();
-    value_optim_->step();
+    step_optimizer(*policy_optim_);
+    step_optimizer(*value_optim_);
     ++epochs_run;
     policy_loss = ploss.item<double>();
     value_loss = vloss.item<double>();

@@ -5,10 +5,12 @@
 #include <ATen/ops/relu.h>
 #include <c10/core/GradMode.h>
 #include <torch/nn/modules/linear.h>
+#include <torch/optim/adam.h>
 #include <torch/optim/optimizer.h>
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
 
+#include "nets/module_utils.h"
 #include "vild/error.h"
 
 namespace vild::algo {
@@ -56,7 +58,7 @@ double value_step_analytic(const nets::MlpImpl& mlp, torch::optim::Optimizer& op
     write(layers[k]->bias, gz.sum(0));
     if (k > 0) gh = at::mm(gz, layers[k]->weight);
   }
-  optim.step();
+  step_optimizer(optim);
   return loss;
 }
 
@@ -91,10 +93,18 @@ GaeResult on_policy_advantages(nets::ValueNetImpl& value, const TransitionBatch&
   return compute_gae(r, v, nv, batch.terminated, batch.truncated, opt);
 }
 
+void step_optimizer(torch::optim::Optimizer& optim) {
+  if (auto* adam = dynamic_cast<torch::optim::Adam*>(&optim)) {
+    nets::adam_step(*adam);
+  } else {
+    optim.step();
+  }
+}
+
 void optimizer_step(torch::optim::Optimizer& optim, const at::Tensor& loss) {
   optim.zero_grad();
   loss.backward();
-  optim.step();
+  step_optimizer(optim);
 }
 
 double fit_value(nets::ValueNetImpl& value, torch::optim::Optimizer& optim, const at::Tensor& obs,

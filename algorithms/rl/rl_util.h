@@ -36,6 +36,9 @@ double fit_value(nets::ValueNetImpl& value, torch::optim::Optimizer& optim, cons
 /// zero_grad, backward, step
 void optimizer_step(torch::optim::Optimizer& optim, const at::Tensor& loss);
 
+/// optim.step(), through nets::adam_step (one fused pass per parameter) when optim is an Adam
+void step_optimizer(torch::optim::Optimizer& optim);
+
 /// checks that a relabelled reward is a [N] vector and returns it as float32
 at::Tensor check_rewards(const at::Tensor& rewards, int64_t n, const std::string& who);
 

@@ -94,7 +94,7 @@ double Sac::entropy_coef() const { return std::exp(log_alpha_.item<double>()); }
 at::Tensor Sac::act(const at::Tensor& obs, bool deterministic) {
   c10::NoGradGuard no_grad;
   if (deterministic) return actor_->greedy_action(obs);
-  return actor_->sample(obs, gen_).action;
+  return actor_->sample_action(obs, gen_);
 }
 
 at::Tensor Sac::log_prob(const at::Tensor& obs, const at::Tensor& act) {
@@ -145,7 +145,7 @@ Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& reward
       sac_actor_loss(q1_pi, pi.log_prob, alpha, pi.mean, pi.log_std, config_.mean_log_std_penalty);
   auto grads = torch::autograd::grad({actor_loss}, actor_params_);
   for (size_t i = 0; i < grads.size(); ++i) actor_params_[i].mutable_grad() = grads[i];
-  actor_optim_->step();
+  step_optimizer(*actor_optim_);
   nets::soft_update(*target_actor_, *actor_, config_.tau);
 
   // 3. temperature, with the step-2 log-probs

@@ -39,22 +39,30 @@ void TrpoConfig::validate() const {
 
 at::Tensor conjugate_gradient(const std::function<at::Tensor(const at::Tensor&)>& avp,
                               const at::Tensor& b, int iters, double residual_tol) {
+  return conjugate_gradient(avp, b, iters, residual_tol, nullptr);
+}
+
+at::Tensor conjugate_gradient(const std::function<at::Tensor(const at::Tensor&)>& avp,
+                              const at::Tensor& b, int iters, double residual_tol,
+                              at::Tensor* residual) {
   c10::NoGradGuard no_grad;
   at::Tensor x = at::zeros_like(b);
   at::Tensor r = b.clone();
   at::Tensor p = b.clone();
   double rdotr = r.dot(r).item<double>();
-  if (rdotr < residual_tol) return x;  // b ~ 0: x = 0 (avoids 0/0)
-  for (int i = 0; i < iters; ++i) {
-    at::Tensor ap = avp(p);
-    const double alpha = rdotr / p.dot(ap).item<double>();
-    x.add_(p, alpha);
-    r.add_(ap, -alpha);
-    const double new_rdotr = r.dot(r).item<double>();
-    p = r + (new_rdotr / rdotr) * p;
-    rdotr = new_rdotr;
-    if (rdotr < residual_tol) break;
+  if (rdotr >= residual_tol) {  // else b ~ 0: x = 0 (avoids 0/0)
+    for (int i = 0; i < iters; ++i) {
+      at::Tensor ap = avp(p);
+      const double alpha = rdotr / p.dot(ap).item<double>();
+      x.add_(p, alpha);
+      r.add_(ap, -alpha);
+      const double new_rdotr = r.dot(r).item<double>();
+      p = r + (new_rdotr / rdotr) * p;
+      rdotr = new_rdotr;
+      if (rdotr < residual_tol) break;
+    }
   }
+  if (residual) *residual = r;
   return x;
 }
 
@@ -331,9 +339,14 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
                                          config_.damping, config_.fisher_damping_bug, mode, n);
   }
   const GaussianFisher& fvp = sub_fisher ? *sub_fisher : fisher;
-  at::Tensor stepdir = conjugate_gradient([&](const at::Tensor& v) { return fvp(v); }, -loss_grad,
-                                          config_.cg_iters, config_.cg_residual_tol);
-  const double shs = 0.5 * stepdir.dot(fvp(stepdir)).item<double>();
+  const at::Tensor neg_grad = -loss_grad;
+  at::Tensor residual;
+  at::Tensor stepdir = conjugate_gradient([&](const at::Tensor& v) { return fvp(v); }, neg_grad,
+                                          config_.cg_iters, config_.cg_residual_tol, &residual);
+  // shs = 1/2 x^T F x; F x = b - r for CG's solution x and residual r
+  const double shs =
+      0.5 * (config_.shs_from_cg ? stepdir.dot(neg_grad - residual) : stepdir.dot(fvp(stepdir)))
+                .item<double>();
   // a vanishing or non-finite step (e.g. all advantages equal) leaves the policy unchanged
   const bool usable = std::isfinite(shs) && shs > 0;
   const double beta = usable ? std::sqrt(config_.max_kl / shs) : 0.0;
@@ -343,11 +356,15 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
   const double cg_ms = ms_since(t_cg);
   const auto t_ls = Clock::now();
   const at::Tensor x0 = nets::flat_parameters(*policy_);
+  // the distribution at the last evaluated parameters (the accepted ones when the search
+  // succeeds: its last evaluation is the accepted step), reused for the KL below
+  nets::GaussianParams last;
   auto loss_at = [&](const at::Tensor& x) {
     c10::NoGradGuard no_grad;
     nets::set_flat_parameters(*policy_, x);
-    return trpo_surrogate_loss(policy_->log_prob(obs, act), old_lp, adv, policy_->entropy(),
-                               config_.entropy_coef)
+    last = policy_->forward(obs);
+    return trpo_surrogate_loss(nets::gaussian_log_prob(act, last.mean, last.log_std), old_lp, adv,
+                               policy_->entropy(), config_.entropy_coef)
         .item<double>();
   };
   LineSearchResult ls;
@@ -365,8 +382,10 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
   double kl = 0.0, entropy = 0.0;
   {
     c10::NoGradGuard no_grad;
-    nets::GaussianParams now = policy_->forward(obs);
-    kl = gaussian_kl(old.mean, old.log_std, now.mean, now.log_std).item<double>();
+    // a rejected (or skipped) step restores theta_old: KL 0
+    if (ls.accepted) {
+      kl = gaussian_kl(old.mean, old.log_std, last.mean, last.log_std).item<double>();
+    }
     entropy = policy_->entropy().item<double>();
   }
   return {{"loss/value", value_loss},

@@ -55,6 +55,10 @@ struct TrpoConfig {
   /// subsampled Fisher of Schulman's TRPO / OpenAI baselines; ~k times cheaper CG, a deviation
   /// from the reference). The surrogate gradient always uses the whole batch.
   int fisher_stride = 1;
+  /// true: shs = 1/2 x^T F x of the CG solution x from CG's own residual, x^T (b - r) (F x = b - r,
+  /// the same quantity up to float rounding, one Fisher product fewer per update); false: the
+  /// reference's extra product F x
+  bool shs_from_cg = true;
   int64_t batch_size = 1000;  // big_batch_size: minimum rows per update
   uint64_t seed = 1;
   /// throws vild::Error naming the first invalid field
@@ -67,6 +71,10 @@ struct TrpoConfig {
 /// residual r^T r < residual_tol (spec §3.2)
 at::Tensor conjugate_gradient(const std::function<at::Tensor(const at::Tensor&)>& avp,
                               const at::Tensor& b, int iters, double residual_tol = 1e-10);
+/// the same, also returning CG's residual r = b - A x (as updated by the iteration)
+at::Tensor conjugate_gradient(const std::function<at::Tensor(const at::Tensor&)>& avp,
+                              const at::Tensor& b, int iters, double residual_tol,
+                              at::Tensor* residual);
 
 struct LineSearchResult {
   bool accepted = false;     // false: the returned params are x0

@@ -114,6 +114,21 @@ TEST_F(RlTest, ConjugateGradientSolvesSpdSystem) {
   EXPECT_FALSE(at::allclose(at::mv(spd, one), b, 1e-3, 1e-3));
 }
 
+// TRPO's shs_from_cg: after few iterations (x not the solution) CG's residual still gives
+// x^T A x = x^T (b - r), in float32 on a 200-dim system as in an update
+TEST_F(RlTest, ConjugateGradientResidualGivesCurvature) {
+  at::Tensor q = at::randn({200, 200});
+  at::Tensor spd = at::mm(q, q.t()) / 200.0 + 0.1 * at::eye(200);
+  at::Tensor b = at::randn({200});
+  auto avp = [&](const at::Tensor& p) { return at::mv(spd, p); };
+  at::Tensor r;
+  at::Tensor x = conjugate_gradient(avp, b, 5, 1e-10, &r);
+  EXPECT_GT((at::mv(spd, x) - b).norm().item<double>(), 1e-2 * b.norm().item<double>());
+  const double exact = x.dot(at::mv(spd, x)).item<double>();
+  EXPECT_NEAR(x.dot(b - r).item<double>(), exact, 1e-4 * std::abs(exact));
+  EXPECT_TRUE(at::equal(x, conjugate_gradient(avp, b, 5, 1e-10)));
+}
+
 TEST_F(RlTest, LineSearchAcceptsBacktracksAndRejects) {
   // loss (x - 3)^2 from x0 = 0: gradient -6, loss0 = 9
   int calls = 0;
