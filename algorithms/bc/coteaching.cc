@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "algorithms/rl/rl_util.h"
+#include "nets/module_utils.h"
 #include "vild/error.h"
 #include "vild/json.h"
 
@@ -84,8 +85,8 @@ Metrics Coteaching::update(int64_t step) {
   optim1_->zero_grad();
   optim2_->zero_grad();
   (r.loss1 + r.loss2).backward();
-  optim1_->step();
-  optim2_->step();
+  nets::adam_step(*optim1_);  // == optim.step(), fused (nets/module_utils.h)
+  nets::adam_step(*optim2_);
   return {{"coteaching/loss1", r.loss1.item<double>()},
           {"coteaching/loss2", r.loss2.item<double>()},
           {"coteaching/forget_rate", last_rate_},
