@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <random>
 #include <sstream>
 
 #include <ATen/ATen.h>
@@ -84,6 +85,34 @@ std::vector<double> run_eval_episodes(envs::EnvPool& pool, RlTrainer& trainer,
   return returns;
 }
 
+// InfoGAIL (spec §2.6): the greedy policy of one fixed context c, acting on [s, one-hot(c)]
+class ContextPolicy final : public RlTrainer {
+ public:
+  ContextPolicy(RlTrainer& inner, int64_t context, int64_t k) : inner_(inner), c_(context), k_(k) {}
+  std::string name() const override { return inner_.name(); }
+  bool on_policy() const override { return inner_.on_policy(); }
+  int64_t batch_size() const override { return inner_.batch_size(); }
+  at::Tensor act(const at::Tensor& obs, bool deterministic) override {
+    at::Tensor onehot = at::zeros({obs.size(0), k_}, obs.options());
+    onehot.select(1, c_).fill_(1.0);
+    return inner_.act(at::cat({obs, onehot}, 1), deterministic);
+  }
+  Metrics update(ReplayBuffer& buffer, RewardFunction& reward) override {
+    return inner_.update(buffer, reward);
+  }
+  double entropy_coef() const override { return inner_.entropy_coef(); }
+  at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) override {
+    return inner_.log_prob(obs, act);
+  }
+  void seed_sampler(uint64_t seed) override { inner_.seed_sampler(seed); }
+  void save(torch::serialize::OutputArchive& archive) const override { inner_.save(archive); }
+  void load(torch::serialize::InputArchive& archive) override { inner_.load(archive); }
+
+ private:
+  RlTrainer& inner_;
+  int64_t c_, k_;
+};
+
 }  // namespace
 
 EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
@@ -104,9 +133,10 @@ struct TrainLoop::Impl {
   struct Stage {
     std::vector<float> obs, act, reward, next_obs;
     std::vector<uint8_t> terminated, truncated;
+    std::vector<int64_t> ids;  // InfoGAIL's context of each row
     void clear() {
       obs.clear(), act.clear(), reward.clear(), next_obs.clear(), terminated.clear(),
-          truncated.clear();
+          truncated.clear(), ids.clear();
     }
     int64_t rows() const { return static_cast<int64_t>(reward.size()); }
   };
@@ -124,6 +154,13 @@ struct TrainLoop::Impl {
   std::vector<Stage> stage;
   std::vector<float> obs_prev, act_stored, act_exec, next_obs_rows;
   std::vector<uint8_t> term_rows, trunc_rows;
+  // InfoGAIL's latent contexts (spec §2.4 step 3): K, the policy's obs width (obs_dim + K), one
+  // context per env for its current episode, drawn from ctx_rng (kept in checkpoints)
+  int ctx_k = 0, pod = 0;
+  std::vector<int64_t> ctx;
+  std::mt19937_64 ctx_rng{0};
+  std::vector<float> ctx_obs, ctx_next_obs;  // [n, pod] rows with the one-hot appended
+  std::vector<std::vector<double>> eval_ctx_means;  // per evaluation, each context's mean
 
   int64_t total_step = 0, episodes = 0, next_eval = 0, next_ckpt = 0, updates = 0;
   double wall_offset = 0, t_start = 0, last_ckpt_time = -1e18;
@@ -165,7 +202,10 @@ struct TrainLoop::Impl {
                                                 trainer.batch_size() + 2 * cfg.num_envs *
                                                                            spec.max_episode_steps)
                             : cfg.replay_capacity;
-    buffer = std::make_unique<ReplayBuffer>(capacity, spec.obs_dim, spec.act_dim, false);
+    ctx_k = learner ? learner->context_dim() : 0;
+    VILD_CHECK(ctx_k >= 0, "reward learner gave context_dim ", ctx_k, ", expected >= 0");
+    pod = spec.obs_dim + ctx_k;
+    buffer = std::make_unique<ReplayBuffer>(capacity, pod, spec.act_dim, ctx_k > 0);
     buffer->seed(derive_seed(cfg.seed, "replay-sampler"));
     random_actions.seed_gym(derive_seed(cfg.seed, "random-actions"));
     stage.resize(static_cast<size_t>(cfg.num_envs));
@@ -176,6 +216,12 @@ struct TrainLoop::Impl {
     next_obs_rows.resize(n * spec.obs_dim);
     term_rows.resize(n);
     trunc_rows.resize(n);
+    if (ctx_k > 0) {
+      ctx.assign(n, 0);
+      ctx_rng.seed(derive_seed(cfg.seed, "contexts"));
+      ctx_obs.assign(n * pod, 0.0f);
+      ctx_next_obs.assign(n * pod, 0.0f);
+    }
     if (learner) learner_columns = learner->progress_columns();
   }
 
@@ -188,12 +234,28 @@ struct TrainLoop::Impl {
                                   "eval_return_se", "eval_return_min", "eval_return_max",
                                   "train_return_mean", "episodes",     "updates",
                                   "steps_per_s",    "entropy_coef"};
+    for (int k = 0; k < ctx_k; ++k) c.push_back(fmt::format("ctx_return_c{}", k));
     c.insert(c.end(), learner_columns.begin(), learner_columns.end());
     return c;
   }
 
   void evaluate_and_log() {
-    const auto returns = run_eval_episodes(*eval_pool, trainer, *scaler, !evals_done_reseed);
+    std::vector<double> returns;
+    if (ctx_k == 0) {
+      returns = run_eval_episodes(*eval_pool, trainer, *scaler, !evals_done_reseed);
+    } else {
+      // InfoGAIL (spec §2.6): the M greedy episodes for every context, M K episodes per test
+      std::vector<double> means;
+      for (int c = 0; c < ctx_k; ++c) {
+        ContextPolicy policy(trainer, c, ctx_k);
+        const auto r = run_eval_episodes(*eval_pool, policy, *scaler, !evals_done_reseed && c == 0);
+        double m = 0;
+        for (double x : r) m += x;
+        means.push_back(m / static_cast<double>(r.size()));
+        returns.insert(returns.end(), r.begin(), r.end());
+      }
+      eval_ctx_means.push_back(means);
+    }
     evals_done_reseed = true;
     evals.push_back(summarise(total_step, returns));
     const auto& e = evals.back();
@@ -211,6 +273,7 @@ struct TrainLoop::Impl {
                                  static_cast<double>(updates),
                                  w > 0 ? static_cast<double>(total_step) / w : 0.0,
                                  trainer.entropy_coef()};
+      if (ctx_k > 0) row.insert(row.end(), eval_ctx_means.back().begin(), eval_ctx_means.back().end());
       if (learner) {
         const auto v = learner->progress_values();
         VILD_CHECK(v.size() == learner_columns.size(), "reward learner gave ", v.size(),
@@ -235,6 +298,20 @@ struct TrainLoop::Impl {
                             evals.empty() ? NAN : evals.back().mean));
   }
 
+  int64_t draw_context() { return static_cast<int64_t>(ctx_rng() % static_cast<uint64_t>(ctx_k)); }
+
+  // rows [n, obs_dim] -> out [n, obs_dim + K] with each env's one-hot context appended
+  const float* with_context(const std::vector<float>& rows, std::vector<float>& out) const {
+    const int n = pool->num_envs(), od = spec.obs_dim;
+    std::fill(out.begin(), out.end(), 0.0f);
+    for (int i = 0; i < n; ++i) {
+      float* dst = &out[static_cast<size_t>(i) * pod];
+      std::memcpy(dst, &rows[static_cast<size_t>(i) * od], sizeof(float) * od);
+      dst[od + ctx[i]] = 1.0f;
+    }
+    return out.data();
+  }
+
   // one pool step: act, execute, store
   void collect_step() {
     const int n = pool->num_envs(), od = spec.obs_dim, ad = spec.act_dim;
@@ -243,7 +320,8 @@ struct TrainLoop::Impl {
     if (random) {
       for (auto& a : act_stored) a = static_cast<float>(random_actions.uniform(-1.0, 1.0));
     } else {
-      at::Tensor obs = view_rows(obs_prev.data(), n, od);
+      at::Tensor obs = ctx_k > 0 ? view_rows(with_context(obs_prev, ctx_obs), n, pod)
+                                 : view_rows(obs_prev.data(), n, od);
       at::Tensor act = trainer.act(obs, /*deterministic=*/false).contiguous();
       std::memcpy(act_stored.data(), act.data_ptr<float>(), sizeof(float) * act_stored.size());
     }
@@ -266,26 +344,42 @@ struct TrainLoop::Impl {
         last_train_return = b.episode_return[i];
       }
     }
+    // the stored rows: with InfoGAIL the episode's context is appended to obs and next_obs
+    const float* obs_st = obs_prev.data();
+    const float* next_st = next_obs_rows.data();
+    const int64_t* ids_st = nullptr;
+    if (ctx_k > 0) {
+      obs_st = with_context(obs_prev, ctx_obs);
+      next_st = with_context(next_obs_rows, ctx_next_obs);
+      ids_st = ctx.data();
+    }
+    const int sd = pod;
     if (trainer.on_policy()) {
       for (int i = 0; i < n; ++i) {
         Stage& s = stage[i];
-        const size_t oo = static_cast<size_t>(i) * od, ao = static_cast<size_t>(i) * ad;
-        s.obs.insert(s.obs.end(), &obs_prev[oo], &obs_prev[oo] + od);
+        const size_t oo = static_cast<size_t>(i) * sd, ao = static_cast<size_t>(i) * ad;
+        s.obs.insert(s.obs.end(), obs_st + oo, obs_st + oo + sd);
         s.act.insert(s.act.end(), &act_stored[ao], &act_stored[ao] + ad);
         s.reward.push_back(b.reward[i]);
-        s.next_obs.insert(s.next_obs.end(), &next_obs_rows[oo], &next_obs_rows[oo] + od);
+        s.next_obs.insert(s.next_obs.end(), next_st + oo, next_st + oo + sd);
         s.terminated.push_back(term_rows[i]);
         s.truncated.push_back(trunc_rows[i]);
+        if (ctx_k > 0) s.ids.push_back(ctx[i]);
         if (b.done(i)) {
           buffer->add(s.obs.data(), s.act.data(), s.reward.data(), s.next_obs.data(),
-                      s.terminated.data(), s.truncated.data(), nullptr, s.rows());
+                      s.terminated.data(), s.truncated.data(), ctx_k > 0 ? s.ids.data() : nullptr,
+                      s.rows());
           s.clear();
         }
       }
     } else {
-      buffer->add(obs_prev.data(), act_stored.data(), b.reward.data(), next_obs_rows.data(),
-                  term_rows.data(), trunc_rows.data(), nullptr, n);
+      buffer->add(obs_st, act_stored.data(), b.reward.data(), next_st, term_rows.data(),
+                  trunc_rows.data(), ids_st, n);
     }
+    // a new context for every env whose episode ended
+    if (ctx_k > 0)
+      for (int i = 0; i < n; ++i)
+        if (b.done(i)) ctx[i] = draw_context();
     total_step += n;
   }
 
@@ -375,6 +469,17 @@ struct TrainLoop::Impl {
     }
     s.set("evals", ev);
     s.set("recent_returns", Json::array_of(recent_returns));
+    if (ctx_k > 0) {
+      Json cj = Json::array();
+      for (int64_t c : ctx) cj.push(c);
+      s.set("contexts", cj);
+      std::ostringstream rs;
+      rs << ctx_rng;
+      s.set("context_rng", rs.str());
+      Json em = Json::array();
+      for (const auto& m : eval_ctx_means) em.push(Json::array_of(m));
+      s.set("eval_context_means", em);
+    }
     return s;
   }
 
@@ -415,10 +520,14 @@ struct TrainLoop::Impl {
         return at::from_blob(const_cast<uint8_t*>(v.data()), {rows}, at::kByte).clone();
       };
       const std::string p = "stage" + std::to_string(i) + "_";
-      ar.write(p + "obs", f(s.obs, spec.obs_dim));
+      ar.write(p + "obs", f(s.obs, pod));
       ar.write(p + "act", f(s.act, spec.act_dim));
       ar.write(p + "reward", f(s.reward, 1));
-      ar.write(p + "next_obs", f(s.next_obs, spec.obs_dim));
+      ar.write(p + "next_obs", f(s.next_obs, pod));
+      if (ctx_k > 0)
+        ar.write(p + "ids", rows == 0 ? at::empty({0}, at::kLong)
+                                      : at::from_blob(const_cast<int64_t*>(s.ids.data()), {rows},
+                                                      at::kLong).clone());
       ar.write(p + "terminated", u(s.terminated));
       ar.write(p + "truncated", u(s.truncated));
     }
@@ -492,6 +601,20 @@ struct TrainLoop::Impl {
     }
     recent_returns.clear();
     for (const auto& r : s.at("recent_returns").as_array()) recent_returns.push_back(r.as_number());
+    if (ctx_k > 0) {
+      const auto& cj = s.at("contexts").as_array();
+      VILD_CHECK(static_cast<int>(cj.size()) == cfg.num_envs, "checkpoint '", path, "' holds ",
+                 cj.size(), " contexts for ", cfg.num_envs, " envs");
+      for (size_t i = 0; i < cj.size(); ++i) ctx[i] = cj[i].as_int();
+      std::istringstream rs(s.at("context_rng").as_string());
+      rs >> ctx_rng;
+      eval_ctx_means.clear();
+      for (const auto& m : s.at("eval_context_means").as_array()) {
+        std::vector<double> v;
+        for (const auto& x : m.as_array()) v.push_back(x.as_number());
+        eval_ctx_means.push_back(v);
+      }
+    }
     for (size_t i = 0; i < stage.size(); ++i) {
       Stage& st = stage[i];
       st.clear();
@@ -514,6 +637,12 @@ struct TrainLoop::Impl {
       fl("next_obs", st.next_obs);
       by("terminated", st.terminated);
       by("truncated", st.truncated);
+      if (ctx_k > 0) {
+        at::Tensor t;
+        ar.read(p + "ids", t);
+        t = t.to(at::kLong).contiguous();
+        st.ids.assign(t.data_ptr<int64_t>(), t.data_ptr<int64_t>() + t.numel());
+      }
     }
   }
 
@@ -535,6 +664,7 @@ struct TrainLoop::Impl {
       last_logged_step = last_csv_step(rd.progress_csv());
     } else {
       pool->reset();
+      for (auto& c : ctx) c = draw_context();
       if (learner) learner->pretrain();
     }
     csv = std::make_unique<CsvLogger>(rd.progress_csv(), columns(), resume);
@@ -585,6 +715,23 @@ struct TrainLoop::Impl {
     out.set("method", cfg.method).set("seed", cfg.seed);
     out.set("last_eval_return_mean", evals.empty() ? NAN : evals.back().mean);
     out.set("unstable_episodes", pool->unstable_count());
+    if (ctx_k > 0 && !eval_ctx_means.empty()) {
+      // InfoGAIL (best) (spec §2.6): the context with the highest mean of its last W evaluations
+      const size_t w = std::min(eval_ctx_means.size(), static_cast<size_t>(std::max(1, cfg.final_window)));
+      int best = 0;
+      double best_score = -INFINITY;
+      Json per = Json::array();
+      for (int c = 0; c < ctx_k; ++c) {
+        double acc_c = 0;
+        for (size_t i = eval_ctx_means.size() - w; i < eval_ctx_means.size(); ++i)
+          acc_c += eval_ctx_means[i][static_cast<size_t>(c)];
+        const double sc = acc_c / static_cast<double>(w);
+        per.push(sc);
+        if (sc > best_score) best_score = sc, best = c;
+      }
+      out.set("best_context", best).set("best_context_score", best_score);
+      out.set("context_final_scores", per);
+    }
     if (learner) {
       const Json extra = Json::parse(learner->summary_json());
       if (extra.is_object())

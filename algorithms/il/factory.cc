@@ -6,7 +6,13 @@
 
 namespace vild::algo {
 
-std::vector<std::string> il_methods() { return {"vild"}; }
+std::vector<std::string> il_methods() { return {"vild", "meirl", "gail", "airl", "vail", "infogail"}; }
+
+int il_context_dim(const std::string& method, const IlConfigs& configs, const Demonstrations& demos) {
+  if (method != "infogail") return 0;
+  return configs.infogail.num_contexts > 0 ? configs.infogail.num_contexts
+                                           : static_cast<int>(demos.num_demonstrators());
+}
 
 std::unique_ptr<RewardLearner> make_reward_learner(const std::string& method,
                                                    const IlConfigs& configs, const IlContext& ctx) {
@@ -16,6 +22,21 @@ std::unique_ptr<RewardLearner> make_reward_learner(const std::string& method,
   if (method == "vild")
     return std::make_unique<Vild>(make_demo_tensors(*ctx.demos), configs.vild, common, ctx.algo,
                                   ctx.spec->id, ctx.max_steps);
+  if (method == "meirl")
+    return std::make_unique<MeIrl>(make_demo_tensors(*ctx.demos), configs.meirl, common, ctx.algo,
+                                   ctx.spec->id);
+  if (method == "gail")
+    return std::make_unique<Gail>(make_demo_tensors(*ctx.demos), configs.gail, common, ctx.algo,
+                                  ctx.spec->id);
+  if (method == "airl")
+    return std::make_unique<Airl>(make_demo_tensors(*ctx.demos), configs.airl, common, ctx.algo,
+                                  ctx.spec->id);
+  if (method == "vail")
+    return std::make_unique<Vail>(make_demo_tensors(*ctx.demos), configs.vail, common, ctx.algo,
+                                  ctx.spec->id);
+  if (method == "infogail")
+    return std::make_unique<InfoGail>(make_demo_tensors(*ctx.demos), configs.infogail, common,
+                                      ctx.algo, ctx.spec->id);
   std::string known;
   for (const auto& m : il_methods()) known += (known.empty() ? "" : ", ") + m;
   throw Error("unknown imitation method '" + method + "'; expected one of: " + known);

@@ -6,7 +6,12 @@
 #include <string>
 #include <vector>
 
+#include "algorithms/il/airl.h"
+#include "algorithms/il/gail.h"
 #include "algorithms/il/il_common.h"
+#include "algorithms/il/infogail.h"
+#include "algorithms/il/meirl.h"
+#include "algorithms/il/vail.h"
 #include "algorithms/il/vild.h"
 #include "vild/reward_learner.h"
 
@@ -24,6 +29,11 @@ namespace vild::algo {
 struct IlConfigs {
   IlCommonConfig common;
   VildConfig vild;
+  MeIrlConfig meirl;
+  GailConfig gail;
+  AirlConfig airl;
+  VailConfig vail;
+  InfoGailConfig infogail;
 };
 
 /// the methods make_reward_learner accepts ("vild", ...)
@@ -38,6 +48,10 @@ struct IlContext {
   int64_t max_steps = 0;  // the run's env steps (schedules)
   uint64_t seed = 1;      // overrides configs.common.seed
 };
+
+/// the latent contexts a method appends to the policy's input (InfoGAIL: K, by default the
+/// number of demonstrators; every other method 0), known before the RL trainer is built
+int il_context_dim(const std::string& method, const IlConfigs& configs, const Demonstrations& demos);
 
 /// throws naming the accepted methods for an unknown one
 std::unique_ptr<RewardLearner> make_reward_learner(const std::string& method,

@@ -47,6 +47,10 @@ LoadedRun load_run(const std::string& checkpoint) {
   }
   finalize_train_options(*run.options);
   const auto& o = *run.options;
+  if (o.method == "infogail")
+    throw Error("'" + ckpt.string() + "' is an InfoGAIL run: its policy takes [s, one-hot(c)] "
+                "and eval/export of context-conditioned policies is not supported; read the "
+                "per-context returns (ctx_return_c*) in its progress.csv and summary.json instead");
   const auto& spec = envs::env_spec(o.loop.env_id);
   run.trainer = algo::make_rl_trainer(o.algo, spec.obs_dim, spec.act_dim, o.rl, o.loop.seed,
                                       o.loop.bootstrap_truncation);

@@ -40,18 +40,22 @@ void add_train_command(CLI::App& app) {
     set_torch_threads(o->torch_threads);
     seed_torch(derive_seed(o->loop.seed, "torch"));
     const auto& spec = envs::env_spec(o->loop.env_id);
-    auto trainer = algo::make_rl_trainer(o->algo, spec.obs_dim, spec.act_dim, o->rl, o->loop.seed,
-                                         o->loop.bootstrap_truncation);
-    TrainConfig cfg = o->loop;
-    cfg.method = o->method;
-    Json extra = Json::object();
-    extra.set("config", read_text_file(rd.config()));
-    std::unique_ptr<RewardLearner> learner;
     Demonstrations demos;
     if (o->method != "rl") {
       DemoLoadOptions dl;
       dl.one_id_per_episode = o->demo_per_episode;
       demos = Demonstrations::load(o->demos, spec, dl);
+    }
+    // InfoGAIL's policy sees [s, one-hot(c)] (spec §4.8)
+    const int contexts = o->method == "rl" ? 0 : algo::il_context_dim(o->method, o->il, demos);
+    auto trainer = algo::make_rl_trainer(o->algo, spec.obs_dim + contexts, spec.act_dim, o->rl,
+                                         o->loop.seed, o->loop.bootstrap_truncation);
+    TrainConfig cfg = o->loop;
+    cfg.method = o->method;
+    Json extra = Json::object();
+    extra.set("config", read_text_file(rd.config()));
+    std::unique_ptr<RewardLearner> learner;
+    if (o->method != "rl") {
       algo::IlContext ctx;
       ctx.demos = &demos;
       ctx.spec = &spec;

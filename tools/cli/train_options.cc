@@ -179,6 +179,44 @@ void add_train_options(CLI::App& cmd, TrainOptions& o) {
       ->capture_default_str();
   cmd.add_option("--vild.omega-init", v.omega_init, "Initial log covariance")->capture_default_str();
   cmd.add_option("--vild.reward-clip", v.reward_clip, "Bound of the linear reward")->capture_default_str();
+
+  // ---- the IRL baselines (reference_spec section 4) ----
+  cmd.add_option("--meirl.reward-clip", o.il.meirl.reward_clip, "ME-IRL reward bound: x = clip sigmoid(f)")
+      ->capture_default_str();
+  cmd.add_option("--gail.reward-clip", o.il.gail.reward_clip,
+                 "GAIL discriminator output clip (0: raw logits, the reference's)")
+      ->capture_default_str();
+  cmd.add_option("--airl.reward-clip", o.il.airl.reward_clip, "AIRL reward bound: x = clip sigmoid(f)")
+      ->capture_default_str();
+  cmd.add_option("--airl.reference-log-prob", o.il.airl.reference_log_prob,
+                 "SAC: true = the reference's log pi treating the squashed action as raw "
+                 "(reference_spec 10.6); false = the correct density")
+      ->capture_default_str();
+  auto& va = o.il.vail;
+  cmd.add_option("--vail.z-dim", va.z_dim, "VAIL bottleneck width")->capture_default_str();
+  cmd.add_option("--vail.i-c", va.i_c, "VAIL information constraint I_c")->capture_default_str();
+  cmd.add_option("--vail.beta-step", va.beta_step, "VAIL dual step size for beta")->capture_default_str();
+  cmd.add_option("--vail.beta-init", va.beta_init, "VAIL initial beta")->capture_default_str();
+  cmd.add_option("--vail.kl", va.kl,
+                 "VAIL KL: reference (the authors' log-variance formula, reference_spec 10.6) or "
+                 "correct (for the log-std)")
+      ->check(CLI::IsMember({"reference", "correct"}))
+      ->capture_default_str();
+  auto& ig = o.il.infogail;
+  cmd.add_option("--infogail.contexts", ig.num_contexts,
+                 "InfoGAIL latent contexts K (0: the number of demonstrators)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd.add_option("--infogail.info-coef", ig.info_coef, "InfoGAIL weight of log q(c|s,a) in the reward")
+      ->capture_default_str();
+  cmd.add_option("--infogail.loss", ig.loss,
+                 "InfoGAIL discriminator loss: bce (GAIL's), linear (ME-IRL's; the paper's SAC runs) "
+                 "or ace (AIRL's with the context-marginal policy)")
+      ->check(CLI::IsMember({"bce", "linear", "ace"}))
+      ->capture_default_str();
+  cmd.add_option("--infogail.reward-clip", ig.reward_clip,
+                 "InfoGAIL discriminator clip (-1: bce 0, linear/ace 5)")
+      ->capture_default_str();
 }
 
 void finalize_train_options(TrainOptions& o) {

@@ -1,0 +1,85 @@
+#include "algorithms/il/airl.h"
+
+#include <torch/torch.h>
+
+#include "algorithms/rl/rl_util.h"
+#include "algorithms/rl/sac.h"
+#include "vild/error.h"
+#include "vild/json.h"
+#include "vild/rl_trainer.h"
+
+namespace vild::algo {
+
+at::Tensor airl_loss(const at::Tensor& x_real, const at::Tensor& x_fake, const at::Tensor& lp_real,
+                     const at::Tensor& lp_fake) {
+  const at::Tensor ce_real = at::logaddexp(lp_real, x_real) - x_real;  // class 1
+  const at::Tensor ce_fake = at::logaddexp(lp_fake, x_fake) - lp_fake;  // class 0
+  return ce_real.mean() + ce_fake.mean();
+}
+
+at::Tensor policy_log_prob(RlTrainer& trainer, const at::Tensor& obs, const at::Tensor& act,
+                           bool reference_sac) {
+  c10::NoGradGuard no_grad;
+  if (reference_sac) {
+    if (auto* sac = dynamic_cast<Sac*>(&trainer)) return sac->policy()->log_prob_raw(obs, act);
+  }
+  return trainer.log_prob(obs, act);
+}
+
+Airl::Airl(DemoTensors demos, const AirlConfig& config, const IlCommonConfig& common,
+           const std::string& algo, const std::string& env_id)
+    : DiscriminatorLearner("airl", std::move(demos), common, algo, env_id), config_(config) {
+  VILD_CHECK(config.reward_clip > 0, "AIRL: --airl.reward-clip must be > 0, got ",
+             config.reward_clip);
+  net_ = nets::RewardNet(demos_.obs_dim(), demos_.act_dim(), common_.hidden, common_.activation,
+                         config.reward_clip);
+  optim_ = std::make_unique<torch::optim::Adam>(net_->parameters(),
+                                                torch::optim::AdamOptions(common_.lr));
+}
+
+Airl::~Airl() = default;
+
+at::Tensor Airl::reward(const TransitionBatch& batch) {
+  c10::NoGradGuard no_grad;
+  return net_->forward(agent_states(batch), batch.act);
+}
+
+Metrics Airl::step(const at::Tensor& s_real, const at::Tensor& a_real, const TransitionBatch& agent,
+                   RlTrainer& trainer, int64_t /*total_step*/) {
+  const at::Tensor s_fake = agent_states(agent);
+  const double alpha = trainer.entropy_coef();
+  const at::Tensor lp_real = alpha * policy_log_prob(trainer, s_real, a_real, config_.reference_log_prob);
+  const at::Tensor lp_fake = alpha * policy_log_prob(trainer, s_fake, agent.act, config_.reference_log_prob);
+  const at::Tensor x_real_in = at::cat({s_real, a_real}, 1), x_fake_in = at::cat({s_fake, agent.act}, 1);
+  const at::Tensor x_real = net_->forward(x_real_in), x_fake = net_->forward(x_fake_in);
+  const at::Tensor loss = airl_loss(x_real, x_fake, lp_real, lp_fake);
+  const at::Tensor gp = penalty([this](const at::Tensor& x) { return net_->forward(x); }, x_real_in,
+                                x_fake_in);
+  optimizer_step(*optim_, loss + gp);
+  return {{"airl/loss", loss.item<double>()},
+          {"airl/gp", gp.item<double>()},
+          {"airl/reward_real", x_real.mean().item<double>()},
+          {"airl/reward_fake", x_fake.mean().item<double>()},
+          {"airl/alpha_logpi_fake", lp_fake.mean().item<double>()}};
+}
+
+std::string Airl::summary_json() const {
+  Json o = Json::object(), m = Json::object();
+  m.set("reward_clip", config_.reward_clip)
+      .set("reference_log_prob", config_.reference_log_prob)
+      .set("gp_lambda", common_.gp_lambda);
+  o.set("airl", m);
+  return o.dump();
+}
+
+void Airl::save_state(torch::serialize::OutputArchive& archive) const {
+  save_sub(archive, "reward_net", *net_);
+  save_sub(archive, "optim", *optim_);
+}
+
+void Airl::load_state(torch::serialize::InputArchive& archive) {
+  load_sub(archive, "reward_net", *net_);
+  load_sub(archive, "optim", *optim_);
+}
+
+}  // namespace vild::algo

@@ -1,0 +1,74 @@
+#include "algorithms/il/gail.h"
+
+#include <torch/torch.h>
+
+#include "algorithms/rl/rl_util.h"
+#include "vild/error.h"
+#include "vild/json.h"
+
+namespace vild::algo {
+
+at::Tensor gail_loss(const at::Tensor& f_real, const at::Tensor& f_fake, bool bce_negative) {
+  const double real_label = bce_negative ? 0.0 : 1.0;
+  return bce_logits(f_real, real_label) + bce_logits(f_fake, 1.0 - real_label);
+}
+
+Gail::Gail(DemoTensors demos, const GailConfig& config, const IlCommonConfig& common,
+           const std::string& algo, const std::string& env_id)
+    : DiscriminatorLearner("gail", std::move(demos), common, algo, env_id),
+      config_(config),
+      output_(bce_reward_output(common_.bce_negative)) {
+  VILD_CHECK(config.reward_clip >= 0, "GAIL: --gail.reward-clip must be >= 0, got ",
+             config.reward_clip);
+  net_ = nets::RewardNet(demos_.obs_dim(), demos_.act_dim(), common_.hidden, common_.activation,
+                         config.reward_clip);
+  optim_ = std::make_unique<torch::optim::Adam>(net_->parameters(),
+                                                torch::optim::AdamOptions(common_.lr));
+}
+
+Gail::~Gail() = default;
+
+at::Tensor Gail::reward(const TransitionBatch& batch) {
+  c10::NoGradGuard no_grad;
+  return reward_from_output(net_->forward(agent_states(batch), batch.act), output_);
+}
+
+Metrics Gail::step(const at::Tensor& s_real, const at::Tensor& a_real, const TransitionBatch& agent,
+                   RlTrainer& /*trainer*/, int64_t /*total_step*/) {
+  const at::Tensor x_real_in = at::cat({s_real, a_real}, 1);
+  const at::Tensor x_fake_in = at::cat({agent_states(agent), agent.act}, 1);
+  // the BCE acts on the network's output (the logit itself with the default clip 0)
+  const at::Tensor f_real = net_->forward(x_real_in), f_fake = net_->forward(x_fake_in);
+  const at::Tensor loss = gail_loss(f_real, f_fake, common_.bce_negative);
+  const at::Tensor gp = penalty([this](const at::Tensor& x) { return net_->forward(x); }, x_real_in,
+                                x_fake_in);
+  optimizer_step(*optim_, loss + gp);
+  c10::NoGradGuard no_grad;
+  return {{"gail/loss", loss.item<double>()},
+          {"gail/gp", gp.item<double>()},
+          {"gail/reward_real", reward_from_output(f_real.detach(), output_).mean().item<double>()},
+          {"gail/reward_fake", reward_from_output(f_fake.detach(), output_).mean().item<double>()},
+          {"gail/d_real", at::sigmoid(f_real.detach()).mean().item<double>()},
+          {"gail/d_fake", at::sigmoid(f_fake.detach()).mean().item<double>()}};
+}
+
+std::string Gail::summary_json() const {
+  Json o = Json::object(), m = Json::object();
+  m.set("reward", output_ == RewardOutput::kSoftplus ? "softplus" : "logsigmoid-negative")
+      .set("bce_negative", common_.bce_negative)
+      .set("gp_lambda", common_.gp_lambda);
+  o.set("gail", m);
+  return o.dump();
+}
+
+void Gail::save_state(torch::serialize::OutputArchive& archive) const {
+  save_sub(archive, "reward_net", *net_);
+  save_sub(archive, "optim", *optim_);
+}
+
+void Gail::load_state(torch::serialize::InputArchive& archive) {
+  load_sub(archive, "reward_net", *net_);
+  load_sub(archive, "optim", *optim_);
+}
+
+}  // namespace vild::algo

@@ -1,0 +1,65 @@
+#include "algorithms/il/meirl.h"
+
+#include <torch/torch.h>
+
+#include "algorithms/rl/rl_util.h"
+#include "vild/error.h"
+#include "vild/json.h"
+
+namespace vild::algo {
+
+at::Tensor meirl_loss(const at::Tensor& x_real, const at::Tensor& x_fake) {
+  return -(x_real.mean() - x_fake.mean());
+}
+
+MeIrl::MeIrl(DemoTensors demos, const MeIrlConfig& config, const IlCommonConfig& common,
+             const std::string& algo, const std::string& env_id)
+    : DiscriminatorLearner("meirl", std::move(demos), common, algo, env_id), config_(config) {
+  VILD_CHECK(config.reward_clip > 0, "ME-IRL: --meirl.reward-clip must be > 0 (the reward is "
+             "clip sigmoid(f)), got ", config.reward_clip);
+  net_ = nets::RewardNet(demos_.obs_dim(), demos_.act_dim(), common_.hidden, common_.activation,
+                         config.reward_clip);
+  optim_ = std::make_unique<torch::optim::Adam>(net_->parameters(),
+                                                torch::optim::AdamOptions(common_.lr));
+}
+
+MeIrl::~MeIrl() = default;
+
+at::Tensor MeIrl::reward(const TransitionBatch& batch) {
+  c10::NoGradGuard no_grad;
+  return net_->forward(agent_states(batch), batch.act);
+}
+
+Metrics MeIrl::step(const at::Tensor& s_real, const at::Tensor& a_real,
+                    const TransitionBatch& agent, RlTrainer& /*trainer*/, int64_t /*total_step*/) {
+  const at::Tensor x_real_in = at::cat({s_real, a_real}, 1);
+  const at::Tensor x_fake_in = at::cat({agent_states(agent), agent.act}, 1);
+  const at::Tensor x_real = net_->forward(x_real_in), x_fake = net_->forward(x_fake_in);
+  const at::Tensor loss = meirl_loss(x_real, x_fake);
+  const at::Tensor gp = penalty([this](const at::Tensor& x) { return net_->forward(x); }, x_real_in,
+                                x_fake_in);
+  optimizer_step(*optim_, loss + gp);
+  return {{"meirl/loss", loss.item<double>()},
+          {"meirl/gp", gp.item<double>()},
+          {"meirl/reward_real", x_real.mean().item<double>()},
+          {"meirl/reward_fake", x_fake.mean().item<double>()}};
+}
+
+std::string MeIrl::summary_json() const {
+  Json o = Json::object(), m = Json::object();
+  m.set("reward_clip", config_.reward_clip).set("gp_lambda", common_.gp_lambda);
+  o.set("meirl", m);
+  return o.dump();
+}
+
+void MeIrl::save_state(torch::serialize::OutputArchive& archive) const {
+  save_sub(archive, "reward_net", *net_);
+  save_sub(archive, "optim", *optim_);
+}
+
+void MeIrl::load_state(torch::serialize::InputArchive& archive) {
+  load_sub(archive, "reward_net", *net_);
+  load_sub(archive, "optim", *optim_);
+}
+
+}  // namespace vild::algo
