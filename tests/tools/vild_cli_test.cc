@@ -1,0 +1,153 @@
+// `vild train --method vild` end to end on the authors' Pendulum-v0 data: the run directory's
+// VILD columns and summary, exact resume, a learning check, clear errors.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "tests/tools/test_util.h"
+#include "vild/json.h"
+#include "vild/run_dir.h"
+
+namespace vild {
+namespace {
+
+namespace fs = std::filesystem;
+using test::run_vild;
+
+std::string pendulum_demos() {
+  return std::string(VILD_SHARED_DIR) + "/datasets/vild/TRAJ_h5/Pendulum-v0/Pendulum-v0_TRAJ-N1000_normal*";
+}
+
+std::string fresh_dir(const std::string& name) {
+  const auto d = fs::temp_directory_path() / ("vild_vildcli_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d.string();
+}
+
+std::vector<std::string> lines_of(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<std::string> v;
+  for (std::string l; std::getline(in, l);) v.push_back(l);
+  return v;
+}
+
+// progress rows without the wall-clock columns (wall_s and steps_per_s)
+std::vector<std::string> deterministic_rows(const std::string& path) {
+  auto rows = lines_of(path);
+  std::vector<std::string> header;
+  {
+    std::stringstream ss(rows.at(0));
+    for (std::string f; std::getline(ss, f, ',');) header.push_back(f);
+  }
+  std::vector<std::string> out;
+  for (const auto& r : rows) {
+    std::stringstream ss(r);
+    std::string kept;
+    size_t col = 0;
+    for (std::string f; std::getline(ss, f, ','); ++col) {
+      if (col < header.size() && (header[col] == "wall_s" || header[col] == "steps_per_s")) continue;
+      kept += f + ",";
+    }
+    out.push_back(kept);
+  }
+  return out;
+}
+
+bool have_data() { return fs::exists(std::string(VILD_SHARED_DIR) + "/datasets/vild/TRAJ_h5/Pendulum-v0"); }
+
+const char* kSmall =
+    "train --env Pendulum-v0 --algo sac --method vild --steps 2000 --seed 3 --eval-every 500 "
+    "--eval-episodes 2 --sac.random-steps 500 --sac.update-after 200 --vild.bc-steps 50 "
+    "--checkpoint-every 500 --checkpoint-interval-s 0 --quiet";
+
+TEST(VildCli, RunDirectoryHasCovarianceColumnsAndSummary) {
+  if (!have_data()) GTEST_SKIP() << "no shared Pendulum-v0 data";
+  const std::string out = fresh_dir("cols");
+  const auto r = run_vild(std::string(kSmall) + " --demos '" + pendulum_demos() + "' --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // the end of the run prints the estimates next to the truth with the rank correlation
+  EXPECT_NE(r.output.find("Spearman rank correlation"), std::string::npos) << r.output;
+  const auto rows = lines_of(RunDir{out}.progress_csv());
+  ASSERT_GE(rows.size(), 5u);
+  for (int k = 0; k < 10; ++k)
+    EXPECT_NE(rows[0].find("cov_k" + std::to_string(k)), std::string::npos) << rows[0];
+  const Json s = read_json_file(RunDir{out}.summary_json());
+  EXPECT_EQ(s.at("method").as_string(), "vild");
+  ASSERT_EQ(s.at("cov_estimate").as_array().size(), 10u);
+  const auto& truth = s.at("cov_true").as_array();
+  ASSERT_EQ(truth.size(), 10u);
+  // levels 0.01 ... 1.00 from the authors' file names, squared
+  EXPECT_NEAR(truth.front().as_number(), 1e-4, 1e-9);
+  EXPECT_NEAR(truth.back().as_number(), 1.0, 1e-9);
+  for (const auto& c : s.at("cov_estimate").as_array()) {
+    EXPECT_GT(c.as_number(), 0.0);
+    EXPECT_LT(c.as_number(), 1.0);  // started at e^-1 and only 1800 updates
+  }
+  EXPECT_TRUE(s.at("cov_spearman").is_number());
+  EXPECT_EQ(s.at("vild").at("is").as_string(), "truncated");
+  EXPECT_EQ(s.at("vild").at("reward").as_string(), "logsigmoid");  // auto for Pendulum
+}
+
+TEST(VildCli, ResumeContinuesExactly) {
+  if (!have_data()) GTEST_SKIP() << "no shared Pendulum-v0 data";
+  const std::string demos = " --demos '" + pendulum_demos() + "'";
+  const std::string ref = fresh_dir("ref"), half = fresh_dir("half");
+  ASSERT_EQ(run_vild(std::string(kSmall) + demos + " --out " + ref).exit_code, 0);
+  std::string half_cmd = std::string(kSmall) + demos + " --out " + half;
+  half_cmd.replace(half_cmd.find("--steps 2000"), 12, "--steps 1000");
+  ASSERT_EQ(run_vild(half_cmd).exit_code, 0);
+  const auto r = run_vild("train --resume " + half + " --steps 2000 --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // the same rows, covariance columns included: phi, omega, psi, optimisers and RNG restored
+  EXPECT_EQ(deterministic_rows(RunDir{half}.progress_csv()), deterministic_rows(RunDir{ref}.progress_csv()));
+}
+
+TEST(VildCli, LearnsPendulumFromTheAuthorsData) {
+  if (!have_data()) GTEST_SKIP() << "no shared Pendulum-v0 data";
+  const std::string out = fresh_dir("learn");
+  const auto r = run_vild(
+      "train --env Pendulum-v0 --algo sac --method vild --steps 10000 --seed 1 --eval-every 1000 "
+      "--eval-episodes 5 --sac.random-steps 1000 --quiet --demos '" + pendulum_demos() + "' --out " + out);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto rows = deterministic_rows(RunDir{out}.progress_csv());
+  std::vector<double> evals;
+  for (size_t i = 1; i < rows.size(); ++i) {
+    // step, eval_return_mean, ... (wall_s removed)
+    evals.push_back(std::stod(rows[i].substr(rows[i].find(',') + 1)));
+  }
+  ASSERT_GE(evals.size(), 10u);
+  const double last = 0.5 * (evals[evals.size() - 1] + evals[evals.size() - 2]);
+  std::cout << "VILD + SAC Pendulum-v0: first eval " << evals.front() << ", last two " << last << "\n";
+  EXPECT_LT(evals.front(), -900);  // untrained: about -1200
+  EXPECT_GT(last, -800);           // learned from the demonstrators' reward, never the env's
+  const Json s = read_json_file(RunDir{out}.summary_json());
+  // the noise ranking of the ten demonstrators is recovered already
+  EXPECT_GE(s.at("cov_spearman").as_number(), 0.9);
+}
+
+TEST(VildCli, BadInputFailsClearly) {
+  const std::string out = fresh_dir("bad");
+  auto r = run_vild("train --env Pendulum-v0 --algo sac --method vild --steps 100 --out " + out);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--demos"), std::string::npos) << r.output;
+  r = run_vild("train --env Pendulum-v0 --algo sac --method nosuch --steps 100 --demos x --out " + out);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("nosuch"), std::string::npos) << r.output;
+  if (have_data()) {
+    // HalfCheetah demonstrations for Pendulum: a dims / env mismatch names the file
+    r = run_vild("train --env Pendulum-v0 --algo sac --method vild --steps 100 --demos '" +
+                 std::string(VILD_SHARED_DIR) +
+                 "/datasets/vild/TRAJ_h5/HalfCheetah-v2/HalfCheetah-v2_TRAJ-N1000_normal0.01.h5' --out " + out + "2");
+    EXPECT_NE(r.exit_code, 0);
+    EXPECT_NE(r.output.find("HalfCheetah"), std::string::npos) << r.output;
+  }
+}
+
+}  // namespace
+}  // namespace vild

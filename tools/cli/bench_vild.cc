@@ -1,0 +1,134 @@
+// the VILD benchmark behind `vild bench vild` (declared in tools/bench/bench_vild.h)
+#include "tools/bench/bench_vild.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <ATen/Functions.h>
+#include <ATen/Parallel.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "algorithms/il/vild.h"
+#include "algorithms/rl/sac.h"
+#include "algorithms/rl/trpo.h"
+#include "vild/malloc_tuning.h"
+#include "vild/reward_function.h"
+
+namespace vild::bench {
+
+namespace {
+
+double median_ms(const std::function<void()>& fn, int warmup, int reps, double* min_ms) {
+  for (int i = 0; i < warmup; ++i) fn();
+  std::vector<double> ms;
+  for (int i = 0; i < reps; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    fn();
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  *min_ms = ms.front();
+  return ms[ms.size() / 2];
+}
+
+algo::DemoTensors synthetic_demos(int64_t k, int64_t rows_per_k, int64_t ds, int64_t da) {
+  algo::DemoTensors d;
+  d.states = at::randn({k * rows_per_k, ds});
+  d.actions = at::randn({k * rows_per_k, da});
+  d.ids = at::arange(k, at::kLong).repeat_interleave(rows_per_k);
+  d.num_workers = k;
+  for (int64_t i = 0; i < k; ++i) {
+    std::vector<int64_t> r;
+    for (int64_t j = 0; j < rows_per_k; ++j) r.push_back(i * rows_per_k + j);
+    d.worker_rows.push_back(r);
+    d.true_cov.push_back(0.1 * static_cast<double>(i + 1));
+    d.noise_models.push_back("normal");
+  }
+  return d;
+}
+
+TransitionBatch agent_batch(RlTrainer& t, int64_t n, int64_t ds) {
+  TransitionBatch b;
+  b.obs = at::randn({n, ds});
+  b.next_obs = at::randn({n, ds});
+  b.act = t.act(b.obs, false);
+  b.reward = at::zeros({n});
+  b.terminated = at::zeros({n});
+  b.truncated = at::zeros({n});
+  b.truncated[n - 1] = 1;
+  return b;
+}
+
+void line(std::ostream& os, const char* what, double med, double mn, const char* note) {
+  char buf[200];
+  std::snprintf(buf, sizeof(buf), "  %-44s %8.2f ms  [%6.2f]  %s\n", what, med, mn, note);
+  os << buf;
+}
+
+}  // namespace
+
+void bench_vild_updates(std::ostream& os) {
+  const bool tuned = tune_malloc_for_tensors();
+  const int threads_before = at::get_num_threads();
+  at::set_num_threads(1);
+  at::manual_seed(0);
+  os << "vild bench vild (1 intra-op thread, malloc tuning " << (tuned ? "on" : "unavailable")
+     << "): median wall ms [min]\n";
+  const int64_t max_steps = 5000000;
+  {
+    algo::Trpo trpo(17, 6);
+    algo::IlCommonConfig common;
+    algo::Vild vild(synthetic_demos(10, 1000, 17, 6), algo::VildConfig{}, common, "trpo",
+                    "HalfCheetah-v2", max_steps);
+    TransitionBatch b = agent_batch(trpo, 1000, 17);
+    double mn = 0;
+    for (int64_t step : {int64_t{0}, max_steps}) {
+      double mn_r = 0;
+      const double r = median_ms([&] { vild.update(b, trpo, step); }, 1, 9, &mn_r);
+      const double full = median_ms(
+          [&] {
+            for (int i = 0; i < 5; ++i) vild.update(b, trpo, step);
+            trpo.update_batch(b, vild.reward(b.obs, b.act));
+          },
+          1, 7, &mn);
+      char what[120];
+      std::snprintf(what, sizeof(what), "on-policy update, q_step %d (5 x VILD + TRPO)",
+                    vild.q_step_at(step));
+      line(os, what, full, mn, step == 0 ? "(authors: 388 ms; target <= 40 ms)"
+                                         : "(authors: 169 ms; target <= 20 ms)");
+      std::snprintf(what, sizeof(what), "  one VILD update (q_step %d)", vild.q_step_at(step));
+      line(os, what, r, mn_r, "");
+    }
+    const at::Tensor idx = algo::uniform_index(10000, 256, vild.generator());
+    double m1 = 0, m2 = 0;
+    const double psi = median_ms([&] { vild.psi_step(idx, 1e-4); }, 3, 31, &m1);
+    const double om = median_ms([&] { vild.omega_step(idx); }, 3, 31, &m2);
+    line(os, "    q_psi step (256 rows, antithetic)", psi, m1, "");
+    line(os, "    omega step (256 rows)", om, m2, "");
+  }
+  {
+    algo::Sac sac(376, 17);
+    algo::IlCommonConfig common;
+    algo::Vild vild(synthetic_demos(10, 1000, 376, 17), algo::VildConfig{}, common, "sac",
+                    "Humanoid-v2", 1000000);
+    TransitionBatch b = agent_batch(sac, 256, 376);
+    double mn = 0, mv = 0;
+    const double v = median_ms([&] { vild.update(b, sac, 5000); }, 2, 21, &mv);
+    const double full = median_ms(
+        [&] {
+          vild.update(b, sac, 5000);
+          sac.update_on(b, vild.reward_function());
+        },
+        2, 21, &mn);
+    line(os, "off-policy step 256 x 376/17 (VILD + SAC)", full, mn,
+         "(authors: 36.7 ms; target <= 4 ms)");
+    line(os, "  VILD update alone", v, mv, "");
+  }
+  at::set_num_threads(threads_before);
+}
+
+}  // namespace vild::bench
