@@ -26,6 +26,7 @@ void add_bench_command(CLI::App& app) {
     envs::print_bench_table(std::cout, envs::bench_envs(*o));
   });
   add_bench_rl_command(*bench);
+  add_bench_vild_command(*bench);
 }
 
 }  // namespace vild::cli
