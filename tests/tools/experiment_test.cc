@@ -231,7 +231,7 @@ TEST(ExperimentReport, StatisticsMatchHandComputedValues) {
   const std::string md = read_file(d + "/report/results.md");
   EXPECT_NE(md.find("| task / data | Method A | Method B mean / best context | Method C | Method D |"),
             std::string::npos) << md;
-  EXPECT_NE(md.find("| Task T | **108 ± 7.2** | 45.0 ± 2.4 / 65.0 ± 9.4 | **110 ± 4.3** | 3.5 ± 0.000 (1/3 seeds) |"),
+  EXPECT_NE(md.find("| Task T | **108 ± 7.2** | 45.0 ± 2.4 / 65.0 ± 9.4 | **110 ± 4.3** | 3.5 (1/3 seeds) |"),
             std::string::npos) << md;
   EXPECT_NE(md.find("Spearman rank correlation with the true covariance 0.833"), std::string::npos) << md;
 

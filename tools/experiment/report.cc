@@ -180,7 +180,10 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
     for (const auto& m : spec.methods) {
       for (const auto& r : rep.results) {
         if (r.task != t.id || r.method != m.id) continue;
-        std::string cell = r.scores.empty() ? "–" : score_text(r.mean) + " ± " + score_text(r.se);
+        // one seed has no standard error: the mean alone
+        std::string cell = r.scores.empty() ? "–"
+                           : r.scores.size() < 2 ? score_text(r.mean)
+                                                 : score_text(r.mean) + " ± " + score_text(r.se);
         if (!r.scores.empty() && static_cast<int>(r.scores.size()) < r.n_runs)
           cell += fmt::format(" ({}/{} seeds)", r.scores.size(), r.n_runs);
         if (r.bold) cell = "**" + cell + "**";
@@ -200,7 +203,7 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
     for (size_t i = 0; i < r.scores.size(); ++i)
       per_seed += fmt::format("{}s{}: {}", i ? ", " : "", r.seeds[i], score_text(r.scores[i]));
     md << fmt::format("| {} | {} | {}/{} | {} | {} | {} | {} |\n", r.task_name, r.method_name, r.scores.size(),
-                      r.n_runs, score_text(r.mean), score_text(r.se),
+                      r.n_runs, score_text(r.mean), r.scores.size() < 2 ? "–" : score_text(r.se),
                       r.best ? "best" : (std::isfinite(r.p_vs_best) ? fmt::format("{:.3g}", r.p_vs_best) : "–"),
                       per_seed.empty() ? "–" : per_seed);
   }
@@ -291,9 +294,9 @@ int write_report(const ReportOptions& o) {
         const double tr = k < truth.size() ? truth[k] : kNaN;
         cov += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", t.id, m.id, k, num(lv), num(tr), vals.size(),
                            num(mean(vals)), num(standard_error(vals, 0)), num(rho), rhos.size());
-        cov_md += fmt::format("| {} | {} | {} | {:.4g} ± {:.2g} |\n", k, std::isfinite(lv) ? fmt::format("{:.2f}", lv) : "–",
+        cov_md += fmt::format("| {} | {} | {} | {:.4g}{} |\n", k, std::isfinite(lv) ? fmt::format("{:.2f}", lv) : "–",
                               std::isfinite(tr) ? fmt::format("{:.4g}", tr) : "unknown", mean(vals),
-                              standard_error(vals, 0));
+                              vals.size() < 2 ? "" : fmt::format(" ± {:.2g}", standard_error(vals, 0)));
       }
     }
   }
