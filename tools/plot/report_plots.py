@@ -70,15 +70,17 @@ def plot_curves(rows, tasks, methods, smoothing, figdir, title_prefix, x_label="
         for m, mname, rs in series:
             rs = sorted(rs, key=lambda r: num(r["step"]))
             x = [num(r["step"]) for r in rs]
-            y = running_mean([num(r["mean"]) for r in rs], smoothing)
-            se = running_mean([num(r["se"]) for r in rs], smoothing)
+            # the paper's 10-point running mean is for 1001 points; short runs are shown unsmoothed
+            win = min(smoothing, max(1, len(rs) // 20))
+            y = running_mean([num(r["mean"]) for r in rs], win)
+            se = running_mean([num(r["se"]) for r in rs], win)
             n = max(int(num(r["n"])) for r in rs)
             line, = ax.plot(x, y, label=f"{mname} ({n} seed{'s' if n != 1 else ''})", linewidth=1.5)
             lo = [a - b for a, b in zip(y, se)]
             hi = [a + b for a, b in zip(y, se)]
             ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
         ax.set_xlabel(x_label)
-        ax.set_ylabel(f"average return (true reward; {smoothing}-point running mean)")
+        ax.set_ylabel("average return (true reward)" + (f"; {win}-point running mean" if win > 1 else ""))
         ax.set_title(f"{title_prefix}{tname}")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="best")
