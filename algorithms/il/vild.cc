@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "algorithms/rl/rl_util.h"
+#include "nets/module_utils.h"
 #include "vild/error.h"
 #include "vild/json.h"
 #include "vild/rl_trainer.h"
@@ -237,7 +238,7 @@ double Vild::psi_step(const at::Tensor& idx, double entropy_weight) {
   psi_optim_->zero_grad();
   // gradients into psi only (the reward net is not stepped here, spec §5.3)
   torch::autograd::backward({loss}, {}, c10::nullopt, false, psi_params_);
-  psi_optim_->step();
+  nets::adam_step(*psi_optim_);
   return loss.item<double>();
 }
 
