@@ -21,49 +21,11 @@ namespace vild {
 
 namespace {
 
-EvalResult summarise(int64_t step, std::vector<double> returns) {
-  EvalResult e;
-  e.step = step;
-  const double n = static_cast<double>(returns.size());
-  double sum = 0;
-  for (double r : returns) sum += r;
-  e.mean = sum / n;
-  double sq = 0;
-  for (double r : returns) sq += (r - e.mean) * (r - e.mean);
-  e.se = std::sqrt(sq / n) / std::sqrt(n);  // np.std (population) / sqrt(M), as the reference
-  e.min = *std::min_element(returns.begin(), returns.end());
-  e.max = *std::max_element(returns.begin(), returns.end());
-  e.returns = std::move(returns);
-  return e;
-}
-
-// one greedy episode per env of the pool, stepped as a batch (the same procedure as TrainLoop's
-// evaluation, vild/train_loop.cc); returns in env order
+// one greedy episode per env of the pool (the train loop's procedure, vild/train_loop.h)
 std::vector<double> run_eval_episodes(envs::EnvPool& pool, SupervisedLearner& learner,
                                       const ActionScaler& scaler, bool reseed) {
-  const int n = pool.num_envs(), od = pool.spec().obs_dim, ad = pool.spec().act_dim;
-  std::vector<uint8_t> active(static_cast<size_t>(n), 1);
-  std::vector<double> returns(static_cast<size_t>(n), 0.0);
-  std::vector<float> actions(static_cast<size_t>(n) * ad);
-  const auto* b = &pool.reset(reseed);
-  int remaining = n;
-  while (remaining > 0) {
-    at::Tensor obs = view_rows(b->obs.data(), n, od);
-    at::Tensor act = learner.act(obs).to(at::kFloat).contiguous();
-    VILD_CHECK(act.dim() == 2 && act.size(0) == n && act.size(1) == ad, learner.name(),
-               ": act() returned ", act.sizes(), ", expected [", n, ", ", ad, "]");
-    std::memcpy(actions.data(), act.data_ptr<float>(), sizeof(float) * actions.size());
-    scaler.apply(actions.data(), n);
-    b = &pool.step(actions.data(), active.data());
-    for (int i = 0; i < n; ++i) {
-      if (active[i] && b->done(i)) {
-        returns[i] = b->episode_return[i];
-        active[i] = 0;
-        --remaining;
-      }
-    }
-  }
-  return returns;
+  return run_greedy_episodes(pool, [&learner](const at::Tensor& obs) { return learner.act(obs); },
+                             scaler, reseed);
 }
 
 // CPU seconds of the calling thread (the per-step cost on a shared machine, where wall time
@@ -161,7 +123,7 @@ struct SupervisedLoop::Impl {
   void evaluate_and_log() {
     const auto returns = run_eval_episodes(*eval_pool, learner, *scaler, !evals_done_reseed);
     evals_done_reseed = true;
-    evals.push_back(summarise(step, returns));
+    evals.push_back(summarise_returns(step, returns));
     last_mse = learner.train_mse();
     VILD_CHECK(std::isfinite(last_mse), learner.name(), ": the training MSE is ", last_mse,
                " at step ", step, " (the regression diverged; try a smaller --bc.lr)");

@@ -41,9 +41,8 @@ void ActionScaler::apply(float* a, int64_t n) const {
     for (int j = 0; j < dim_; ++j) a[i * dim_ + j] = offset_[j] + scale_[j] * a[i * dim_ + j];
 }
 
-namespace {
-
-EvalResult summarise(int64_t step, std::vector<double> returns) {
+EvalResult summarise_returns(int64_t step, std::vector<double> returns) {
+  VILD_CHECK(!returns.empty(), "summarise_returns: no returns");
   EvalResult e;
   e.step = step;
   const double n = static_cast<double>(returns.size());
@@ -59,9 +58,9 @@ EvalResult summarise(int64_t step, std::vector<double> returns) {
   return e;
 }
 
-// runs one greedy episode per env of the pool (a batch), returns in env order
-std::vector<double> run_eval_episodes(envs::EnvPool& pool, RlTrainer& trainer,
-                                      const ActionScaler& scaler, bool reseed) {
+std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
+                                        const std::function<at::Tensor(const at::Tensor&)>& act_fn,
+                                        const ActionScaler& scaler, bool reseed) {
   const int n = pool.num_envs(), od = pool.spec().obs_dim, ad = pool.spec().act_dim;
   std::vector<uint8_t> active(static_cast<size_t>(n), 1);
   std::vector<double> returns(static_cast<size_t>(n), 0.0);
@@ -70,7 +69,9 @@ std::vector<double> run_eval_episodes(envs::EnvPool& pool, RlTrainer& trainer,
   int remaining = n;
   while (remaining > 0) {
     at::Tensor obs = view_rows(b->obs.data(), n, od);
-    at::Tensor act = trainer.act(obs, /*deterministic=*/true).contiguous();
+    at::Tensor act = act_fn(obs).to(at::kFloat).contiguous();
+    VILD_CHECK(act.dim() == 2 && act.size(0) == n && act.size(1) == ad, "greedy policy returned ",
+               act.sizes(), ", expected [", n, ", ", ad, "]");
     std::memcpy(actions.data(), act.data_ptr<float>(), sizeof(float) * actions.size());
     scaler.apply(actions.data(), n);
     b = &pool.step(actions.data(), active.data());
@@ -83,6 +84,16 @@ std::vector<double> run_eval_episodes(envs::EnvPool& pool, RlTrainer& trainer,
     }
   }
   return returns;
+}
+
+namespace {
+
+// the trainer's greedy action
+std::vector<double> run_eval_episodes(envs::EnvPool& pool, RlTrainer& trainer,
+                                      const ActionScaler& scaler, bool reseed) {
+  return run_greedy_episodes(
+      pool, [&trainer](const at::Tensor& obs) { return trainer.act(obs, /*deterministic=*/true); },
+      scaler, reseed);
 }
 
 // InfoGAIL (spec §2.6): the greedy policy of one fixed context c, acting on [s, one-hot(c)]
@@ -123,7 +134,7 @@ EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int ep
   po.seed = seed;
   envs::EnvPool pool(env_id, po);
   ActionScaler scaler(pool.spec());
-  return summarise(0, run_eval_episodes(pool, trainer, scaler, true));
+  return summarise_returns(0, run_eval_episodes(pool, trainer, scaler, true));
 }
 
 // ---- the loop ----
@@ -257,7 +268,7 @@ struct TrainLoop::Impl {
       eval_ctx_means.push_back(means);
     }
     evals_done_reseed = true;
-    evals.push_back(summarise(total_step, returns));
+    evals.push_back(summarise_returns(total_step, returns));
     const auto& e = evals.back();
     double train_mean = std::nan("");
     if (!recent_returns.empty()) {

@@ -8,6 +8,8 @@
 // env steps, before any update at that step (so step 0 evaluates the untrained policy).
 #pragma once
 
+#include <ATen/core/Tensor.h>
+
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -17,6 +19,10 @@
 #include "envs/env.h"
 #include "vild/json.h"
 #include "vild/run_dir.h"
+
+namespace vild::envs {
+class EnvPool;
+}  // namespace vild::envs
 
 namespace vild {
 
@@ -60,6 +66,17 @@ struct TrainSummary {
   int64_t episodes = 0;
   std::vector<EvalResult> evals;
 };
+
+/// mean, standard error (population std / sqrt(M), as the reference), min and max of returns
+EvalResult summarise_returns(int64_t step, std::vector<double> returns);
+
+class ActionScaler;
+/// one greedy episode per env of `pool`, stepped as a batch: `act` maps observations [N, obs_dim]
+/// to normalised actions [N, act_dim] (float32), `scaler` maps them to the env's bounds; the
+/// pool is reset first (reseeded when `reseed`); returns in env order
+std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
+                                        const std::function<at::Tensor(const at::Tensor&)>& act,
+                                        const ActionScaler& scaler, bool reseed);
 
 /// evaluates `episodes` greedy episodes of a trainer's policy on `pool`-like fresh envs; the
 /// returns are recorded in order of env index

@@ -15,10 +15,6 @@
 
 namespace vild::algo {
 
-namespace {
-constexpr int64_t kMaxCovColumns = 100;  // more demonstrators: summary columns instead (as VILD)
-}  // namespace
-
 at::Tensor bcd_psi_loss(const at::Tensor& policy_mean, const at::Tensor& a, const at::Tensor& log_q,
                         const at::Tensor& data_term, const at::Tensor& cov, double entropy_coef) {
   // reference_spec §6 DBC (1): the policy's Gaussian likelihood of a~ plus a small entropy term,
@@ -141,34 +137,14 @@ std::vector<double> Bcd::cov_estimate() const {
   return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
 }
 
-std::vector<std::string> Bcd::progress_columns() const {
-  std::vector<std::string> cols;
-  if (demos_.num_workers <= kMaxCovColumns) {
-    for (int64_t k = 0; k < demos_.num_workers; ++k) cols.push_back(fmt::format("cov_k{}", k));
-  } else {
-    cols = {"cov_min", "cov_mean", "cov_max"};
-  }
-  return cols;
-}
+std::vector<std::string> Bcd::progress_columns() const { return cov_columns(demos_.num_workers); }
 
-std::vector<double> Bcd::progress_values() const {
-  std::vector<double> c = cov_estimate();
-  if (demos_.num_workers <= kMaxCovColumns) return c;
-  double s = 0;
-  for (double x : c) s += x;
-  return {*std::min_element(c.begin(), c.end()), s / static_cast<double>(c.size()),
-          *std::max_element(c.begin(), c.end())};
-}
+std::vector<double> Bcd::progress_values() const { return cov_column_values(cov_estimate()); }
 
 std::string Bcd::summary_json() const {
   const std::vector<double> est = cov_estimate();
   Json o = Json::object();
-  Json e = Json::array(), t = Json::array();
-  for (double x : est) e.push(x);
-  for (double x : demos_.true_cov) t.push(std::isfinite(x) ? Json(x) : Json());
-  o.set("cov_estimate", e).set("cov_true", t);
-  const double rho = spearman(est, demos_.true_cov);
-  o.set("cov_spearman", std::isfinite(rho) ? Json(rho) : Json());
+  set_cov_summary(o, est, demos_.true_cov);
   Json b = Json::object();
   b.set("test_action", to_string(config_.test_action)).set("activation", nets::to_string(activation_));
   b.set("demonstrators", demos_.num_workers).set("demo_rows", demos_.rows());
@@ -177,21 +153,7 @@ std::string Bcd::summary_json() const {
   return o.dump();
 }
 
-std::string Bcd::final_report() const {
-  const std::vector<double> est = cov_estimate();
-  std::string s = "BC-D estimated covariance C_omega(k) (mean over action dims) vs the true sigma_k^2:\n";
-  s += fmt::format("  {:>4}  {:>12}  {:>12}  {}\n", "k", "estimate", "true", "noise");
-  for (int64_t k = 0; k < demos_.num_workers && k < kMaxCovColumns; ++k) {
-    const double t = demos_.true_cov[static_cast<size_t>(k)];
-    s += fmt::format("  {:>4}  {:>12.5f}  {:>12}  {}\n", k, est[static_cast<size_t>(k)],
-                     std::isfinite(t) ? fmt::format("{:.5f}", t) : std::string("unknown"),
-                     demos_.noise_models[static_cast<size_t>(k)]);
-  }
-  const double rho = spearman(est, demos_.true_cov);
-  s += std::isfinite(rho) ? fmt::format("  Spearman rank correlation: {:.3f}\n", rho)
-                          : std::string("  Spearman rank correlation: n/a (true noise unknown)\n");
-  return s;
-}
+std::string Bcd::final_report() const { return cov_report("BC-D", cov_estimate(), demos_); }
 
 void Bcd::save(torch::serialize::OutputArchive& archive) const {
   auto sub = [&](const char* key, const auto& saveable) {

@@ -3,11 +3,16 @@
 #include <ATen/Functions.h>
 #include <torch/autograd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include <fmt/format.h>
+
 #include "vild/demonstrations.h"
 #include "vild/error.h"
+#include "vild/json.h"
+#include "vild/stats.h"
 
 namespace vild::algo {
 
@@ -106,6 +111,45 @@ ResolvedIlCommon resolve_il_common(const IlCommonConfig& c, const std::string& a
                                        : env_id.rfind("LunarLander", 0) == 0;
   r.seed = c.seed;
   return r;
+}
+
+std::vector<std::string> cov_columns(int64_t num_workers) {
+  if (num_workers > kMaxCovColumns) return {"cov_min", "cov_mean", "cov_max"};
+  std::vector<std::string> cols;
+  for (int64_t k = 0; k < num_workers; ++k) cols.push_back(fmt::format("cov_k{}", k));
+  return cols;
+}
+
+std::vector<double> cov_column_values(const std::vector<double>& c) {
+  if (static_cast<int64_t>(c.size()) <= kMaxCovColumns) return c;
+  double s = 0;
+  for (double x : c) s += x;
+  return {*std::min_element(c.begin(), c.end()), s / static_cast<double>(c.size()),
+          *std::max_element(c.begin(), c.end())};
+}
+
+void set_cov_summary(Json& o, const std::vector<double>& est, const std::vector<double>& truth) {
+  Json e = Json::array(), t = Json::array();
+  for (double x : est) e.push(x);
+  for (double x : truth) t.push(std::isfinite(x) ? Json(x) : Json());
+  o.set("cov_estimate", e).set("cov_true", t);
+  const double rho = spearman(est, truth);
+  o.set("cov_spearman", std::isfinite(rho) ? Json(rho) : Json());
+}
+
+std::string cov_report(const std::string& who, const std::vector<double>& est, const DemoTensors& demos) {
+  std::string s = who + " estimated covariance C_omega(k) (mean over action dims) vs the true sigma_k^2:\n";
+  s += fmt::format("  {:>4}  {:>12}  {:>12}  {}\n", "k", "estimate", "true", "noise");
+  for (int64_t k = 0; k < demos.num_workers && k < kMaxCovColumns; ++k) {
+    const double t = demos.true_cov[static_cast<size_t>(k)];
+    s += fmt::format("  {:>4}  {:>12.5f}  {:>12}  {}\n", k, est[static_cast<size_t>(k)],
+                     std::isfinite(t) ? fmt::format("{:.5f}", t) : std::string("unknown"),
+                     demos.noise_models[static_cast<size_t>(k)]);
+  }
+  const double rho = spearman(est, demos.true_cov);
+  s += std::isfinite(rho) ? fmt::format("  Spearman rank correlation: {:.3f}\n", rho)
+                          : std::string("  Spearman rank correlation: n/a (true noise unknown)\n");
+  return s;
 }
 
 }  // namespace vild::algo

@@ -21,6 +21,7 @@ class InputArchive;
 
 namespace vild {
 class Demonstrations;
+class Json;
 }  // namespace vild
 
 namespace vild::algo {
@@ -109,6 +110,19 @@ struct ResolvedIlCommon {
 /// (LunarLander); `algo` is "trpo", "ppo" or "sac"
 ResolvedIlCommon resolve_il_common(const IlCommonConfig& c, const std::string& algo,
                                    const std::string& env_id);
+
+// ---- reporting the noise model's covariances (VILD, BC-D) ----
+
+/// with more demonstrators, progress.csv gets cov_min, cov_mean, cov_max instead of one column each
+constexpr int64_t kMaxCovColumns = 100;
+/// "cov_k0" ... "cov_k{K-1}" (or the three summary columns)
+std::vector<std::string> cov_columns(int64_t num_workers);
+/// the values of cov_columns() for estimates est [K]
+std::vector<double> cov_column_values(const std::vector<double>& est);
+/// sets cov_estimate, cov_true (null where unknown) and cov_spearman in `summary`
+void set_cov_summary(Json& summary, const std::vector<double>& est, const std::vector<double>& truth);
+/// the end-of-run table: the estimates next to the truth per demonstrator, with the rank correlation
+std::string cov_report(const std::string& who, const std::vector<double>& est, const DemoTensors& demos);
 
 /// a RewardFunction computed by a function (the learners' learned rewards)
 class FunctionReward final : public RewardFunction {

@@ -19,7 +19,6 @@
 namespace vild::algo {
 
 namespace {
-constexpr int64_t kMaxCovColumns = 100;  // more demonstrators: summary columns instead
 
 bool starts_with(const std::string& s, const char* p) { return s.rfind(p, 0) == 0; }
 }  // namespace
@@ -342,34 +341,14 @@ std::vector<double> Vild::cov_estimate() const {
   return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
 }
 
-std::vector<std::string> Vild::progress_columns() const {
-  std::vector<std::string> cols;
-  if (demos_.num_workers <= kMaxCovColumns) {
-    for (int64_t k = 0; k < demos_.num_workers; ++k) cols.push_back(fmt::format("cov_k{}", k));
-  } else {
-    cols = {"cov_min", "cov_mean", "cov_max"};
-  }
-  return cols;
-}
+std::vector<std::string> Vild::progress_columns() const { return cov_columns(demos_.num_workers); }
 
-std::vector<double> Vild::progress_values() const {
-  std::vector<double> c = cov_estimate();
-  if (demos_.num_workers <= kMaxCovColumns) return c;
-  double s = 0;
-  for (double x : c) s += x;
-  return {*std::min_element(c.begin(), c.end()), s / static_cast<double>(c.size()),
-          *std::max_element(c.begin(), c.end())};
-}
+std::vector<double> Vild::progress_values() const { return cov_column_values(cov_estimate()); }
 
 std::string Vild::summary_json() const {
   const std::vector<double> est = cov_estimate();
   Json o = Json::object();
-  Json e = Json::array(), t = Json::array();
-  for (double x : est) e.push(x);
-  for (double x : demos_.true_cov) t.push(std::isfinite(x) ? Json(x) : Json());
-  o.set("cov_estimate", e).set("cov_true", t);
-  const double rho = spearman(est, demos_.true_cov);
-  o.set("cov_spearman", std::isfinite(rho) ? Json(rho) : Json());
+  set_cov_summary(o, est, demos_.true_cov);
   Json v = Json::object();
   v.set("is", to_string(is_)).set("reward", output_ == RewardOutput::kLinear ? "linear"
                                             : output_ == RewardOutput::kSoftplus ? "logsigmoid"
@@ -380,21 +359,7 @@ std::string Vild::summary_json() const {
   return o.dump();
 }
 
-std::string Vild::final_report() const {
-  const std::vector<double> est = cov_estimate();
-  std::string s = "VILD estimated covariance C_omega(k) (mean over action dims) vs the true sigma_k^2:\n";
-  s += fmt::format("  {:>4}  {:>12}  {:>12}  {}\n", "k", "estimate", "true", "noise");
-  for (int64_t k = 0; k < demos_.num_workers && k < kMaxCovColumns; ++k) {
-    const double t = demos_.true_cov[static_cast<size_t>(k)];
-    s += fmt::format("  {:>4}  {:>12.5f}  {:>12}  {}\n", k, est[static_cast<size_t>(k)],
-                     std::isfinite(t) ? fmt::format("{:.5f}", t) : std::string("unknown"),
-                     demos_.noise_models[static_cast<size_t>(k)]);
-  }
-  const double rho = spearman(est, demos_.true_cov);
-  s += std::isfinite(rho) ? fmt::format("  Spearman rank correlation: {:.3f}\n", rho)
-                          : std::string("  Spearman rank correlation: n/a (true noise unknown)\n");
-  return s;
-}
+std::string Vild::final_report() const { return cov_report("VILD", cov_estimate(), demos_); }
 
 void Vild::save(torch::serialize::OutputArchive& archive) const {
   auto sub = [&](const char* key, const auto& saveable) {

@@ -231,7 +231,9 @@ TEST_F(VildTest, PosteriorAndNoiseUpdatesRecoverTheDemonstratorsNoise) {
       EXPECT_GE(est[k], truth / 2) << "k " << k;
       EXPECT_LE(est[k], truth * 2) << "k " << k;
     }
-    if (truth < 0.03) EXPECT_LT(est[k], 0.03) << "k " << k;
+    if (truth < 0.03) {
+      EXPECT_LT(est[k], 0.03) << "k " << k;
+    }
   }
 }
 
