@@ -15,6 +15,7 @@
 #include "vild/error.h"
 #include "vild/logger.h"
 #include "vild/seeding.h"
+#include "vild/stats.h"
 #include "vild/tensor_bridge.h"
 
 namespace vild {
@@ -289,9 +290,9 @@ struct SupervisedLoop::Impl {
     sum.wall_s = wall();
     sum.evals = evals;
     const size_t k = std::min(evals.size(), static_cast<size_t>(std::max(1, cfg.final_window)));
-    double acc = 0;
-    for (size_t i = evals.size() - k; i < evals.size(); ++i) acc += evals[i].mean;
-    sum.final_score = k ? acc / static_cast<double>(k) : std::nan("");
+    std::vector<double> means;
+    for (const auto& e : evals) means.push_back(e.mean);
+    sum.final_score = mean_of_last(means, k);
 
     Json out = Json::object();
     out.set("final_score", sum.final_score).set("final_window", static_cast<int64_t>(k));
