@@ -15,6 +15,7 @@
 
 #include "tests/tools/test_util.h"
 #include "tools/experiment/run_files.h"
+#include "tools/experiment/runner.h"
 #include "tools/experiment/spec.h"
 #include "vild/error.h"
 #include "vild/json.h"
@@ -367,6 +368,16 @@ TEST(ExperimentRun, FailedRunIsReportedAndOthersFinish) {
   fs::remove_all(d);
   fs::remove(d + ".json");
   fs::remove(d + "b.json");
+}
+
+TEST(ExperimentRunner, OnlySelectsByAnyCommaSeparatedSubstring) {
+  EXPECT_TRUE(experiment::run_selected("normal/gail/seed1", ""));
+  EXPECT_TRUE(experiment::run_selected("normal/gail/seed1", "gail"));
+  EXPECT_FALSE(experiment::run_selected("normal/gail/seed1", "vild_is"));
+  EXPECT_TRUE(experiment::run_selected("normal/gail/seed1", "normal/vild_is/,normal/gail/seed1"));
+  EXPECT_TRUE(experiment::run_selected("normal/vild_is/seed3", "normal/vild_is/,normal/gail/seed1"));
+  EXPECT_FALSE(experiment::run_selected("normal/gail/seed2", "normal/vild_is/,normal/gail/seed1"));
+  EXPECT_FALSE(experiment::run_selected("normal/gail/seed2", ",,"));  // empty parts match nothing
 }
 
 }  // namespace

@@ -17,6 +17,7 @@
 #include "algorithms/rl/ppo.h"
 #include "algorithms/rl/sac.h"
 #include "algorithms/rl/trpo.h"
+#include "tools/bench/bench_floor.h"
 #include "vild/malloc_tuning.h"
 #include "vild/replay_buffer.h"
 #include "vild/reward_function.h"
@@ -82,6 +83,11 @@ void bench_rl_updates(std::ostream& os) {
   at::manual_seed(0);
   os << "vild bench rl (1 intra-op thread, malloc tuning " << (tuned ? "on" : "unavailable")
      << "): median wall ms [min wall] {median thread-CPU ms}\n";
+  // the matmul floor: the update's multiply-adds at this core's best sgemm rate
+  const double gflops = best_sgemm_gflops();
+  os << fmt("  best single-thread sgemm here: %.1f GFLOP/s (the floors below divide each update's\n"
+            "  matmul work by it: no implementation on one thread can be faster)\n",
+            gflops);
 
   // TRPO: 1000 rows of HalfCheetah size (17 / 6); reference settings, then the subsampled Fisher
   for (int stride : {1, 5}) {
@@ -102,6 +108,9 @@ void bench_rl_updates(std::ostream& os) {
       }
     }
     os << "\n";
+    const double macs = bench::trpo_update_macs({17, 100, 100, 6}, {17, 100, 100, 1}, 1000,
+                                                cfg.value_epochs, cfg.cg_iters, stride);
+    os << fmt("      matmul floor: %.0f MFLOP = %.2f ms\n", 2 * macs / 1e6, floor_ms(macs, gflops));
   }
   // PPO: the same batch; 80 full-batch epochs unless the KL stop triggers (fixed 80 here)
   {
@@ -129,6 +138,8 @@ void bench_rl_updates(std::ostream& os) {
     os << fmt("  sac update    256 x 376/17     %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
               t.cpu_ms)
        << "  (target <= 3 ms)\n";
+    const double macs = sac_update_macs(376, 17, {100, 100}, 256, 2);
+    os << fmt("      matmul floor: %.0f MFLOP = %.2f ms\n", 2 * macs / 1e6, floor_ms(macs, gflops));
     Timing s = time_it([&] { buf.sample(256); }, 5, 200);
     os << fmt("  buffer sample 256 x 376/17     %8.3f ms  [%6.3f]\n", s.median_ms, s.min_ms);
   }

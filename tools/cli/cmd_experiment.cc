@@ -30,7 +30,7 @@ void add_experiment_command(CLI::App& app) {
       ->capture_default_str();
   run->add_option("--data", ra->data, "Directory of the demonstration data, ${data} in specs (default: "
                                       "$VILD_DATA, else ../shared/datasets/vild/TRAJ_h5 next to the repository)");
-  run->add_option("--only", ra->o.only, "Run only the runs whose id (task/method/seedS) contains this");
+  run->add_option("--only", ra->o.only, "Run only the runs whose id (task/method/seedS) contains one of these comma-separated strings (e.g. normal/vild_is/,normal/gail/seed1)");
   run->add_option("--vild", ra->o.vild_path, "The vild program the runs use (default: this one)");
   run->add_flag("--dry-run", ra->o.dry_run, "Print every run, its state and its command; start nothing");
   run->add_flag("--plain", ra->plain, "Plain status lines even on a terminal");

@@ -97,7 +97,7 @@ class Runner {
     tty_ = o.tty >= 0 ? o.tty == 1 : (isatty(STDOUT_FILENO) && std::getenv("TERM") &&
                                       std::string(std::getenv("TERM")) != "dumb");
     for (auto& r : expand_runs(spec, o.out_dir)) {
-      if (!o.only.empty() && r.id.find(o.only) == std::string::npos) continue;
+      if (!run_selected(r.id, o.only)) continue;
       Job j;
       j.run = std::move(r);
       const RunState s = run_state(j.run.dir);
@@ -514,13 +514,25 @@ struct SignalGuard {
 
 }  // namespace
 
+bool run_selected(const std::string& id, const std::string& only) {
+  if (only.empty()) return true;
+  size_t start = 0;
+  while (start <= only.size()) {
+    const size_t end = std::min(only.find(',', start), only.size());
+    const std::string part = only.substr(start, end - start);
+    if (!part.empty() && id.find(part) != std::string::npos) return true;
+    start = end + 1;
+  }
+  return false;
+}
+
 int run_experiment(const ExperimentSpec& spec, const std::string& spec_path, const RunnerOptions& o) {
   VILD_CHECK(o.jobs >= 1, "--jobs: must be >= 1, got ", o.jobs);
   VILD_CHECK(!o.out_dir.empty(), "--out: an experiment directory is required");
   // the data must exist before anything starts
   std::set<std::string> used;  // the tasks of the selected runs (--only)
   for (const auto& r : expand_runs(spec, o.out_dir))
-    if (o.only.empty() || r.id.find(o.only) != std::string::npos) used.insert(r.task);
+    if (run_selected(r.id, o.only)) used.insert(r.task);
   for (const auto& t : spec.tasks)
     for (const auto& f : used.count(t.id) ? t.demos : std::vector<std::string>{})
       VILD_CHECK(file_exists(f), "experiment '", spec.name, "', task '", t.id, "': demonstration file '", f,

@@ -17,7 +17,7 @@ struct RunnerOptions {
   std::string out_dir;
   int jobs = 1;
   std::string vild_path;        // empty: this executable
-  std::string only;             // run only the runs whose id contains this
+  std::string only;             // run only the runs whose id contains one of these (comma-separated)
   bool dry_run = false;         // print the runs and their commands, start nothing
   double refresh_s = 1.0;       // terminal status refresh
   double plain_every_s = 30.0;  // a status line every this many seconds when not on a terminal
@@ -25,6 +25,9 @@ struct RunnerOptions {
 };
 
 /// 0: every run finished; 1: some runs failed; 130: interrupted by a signal
+/// true when `only` is empty or `id` contains one of its comma-separated substrings
+bool run_selected(const std::string& id, const std::string& only);
+
 int run_experiment(const ExperimentSpec& spec, const std::string& spec_path, const RunnerOptions& o);
 
 /// prints the status of every run of <out_dir> (from its spec.json, state.json and run dirs)
