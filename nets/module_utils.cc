@@ -1,5 +1,6 @@
 #include "nets/module_utils.h"
 
+#include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Functions.h>
 #include <c10/core/GradMode.h>
 #include <c10/util/string_utils.h>
@@ -12,6 +13,12 @@
 #include "vild/error.h"
 
 namespace vild::nets {
+
+GlobalRngGuard::GlobalRngGuard() : state_(at::detail::getDefaultCPUGenerator().get_state()) {}
+GlobalRngGuard::~GlobalRngGuard() {
+  at::Generator gen = at::detail::getDefaultCPUGenerator();
+  gen.set_state(state_);
+}
 
 int64_t num_parameters(const torch::nn::Module& m) {
   int64_t n = 0;

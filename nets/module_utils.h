@@ -24,6 +24,19 @@ void set_flat_parameters(torch::nn::Module& m, const at::Tensor& flat);
 /// the parameters' .grad flattened in registration order (zeros where a grad is undefined)
 at::Tensor flat_gradients(const torch::nn::Module& m);
 
+/// While alive, keeps the global CPU generator's state: on destruction it is restored, so building
+/// a module (whose init draws from it) inside the scope does not move the global random stream.
+class GlobalRngGuard {
+ public:
+  GlobalRngGuard();
+  ~GlobalRngGuard();
+  GlobalRngGuard(const GlobalRngGuard&) = delete;
+  GlobalRngGuard& operator=(const GlobalRngGuard&) = delete;
+
+ private:
+  at::Tensor state_;
+};
+
 /// target <- source, parameters and buffers (the modules must have the same structure)
 void hard_update(torch::nn::Module& target, const torch::nn::Module& source);
 

@@ -1,6 +1,7 @@
 // vild/rl_trainer.h: the interface of the RL trainers (TRPO, PPO, SAC in algorithms/rl/).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -37,6 +38,12 @@ class RlTrainer {
   /// greedy action used for evaluation
   virtual at::Tensor act(const at::Tensor& obs, bool deterministic) = 0;
 
+  /// a frozen copy of the greedy policy (observations [N, obs_dim] -> actions, no gradient) that
+  /// later updates do not change, so another thread can evaluate it while training goes on. It
+  /// stays valid until the next greedy_snapshot() call (which reuses its storage). Empty (the
+  /// default): not supported, the loop evaluates with act(obs, true) in place.
+  using GreedyPolicy = std::function<at::Tensor(const at::Tensor&)>;
+  virtual GreedyPolicy greedy_snapshot() { return {}; }
   /// one update from the buffer with rewards from `reward`
   virtual Metrics update(ReplayBuffer& buffer, RewardFunction& reward) = 0;
   /// off-policy: one update on an explicit batch with rewards from `reward` (the loop passes the

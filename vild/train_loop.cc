@@ -5,8 +5,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <exception>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
@@ -125,6 +127,15 @@ class ContextPolicy final : public RlTrainer {
   int64_t c_, k_;
 };
 
+// the greedy action of a fixed InfoGAIL context c on [s, one-hot(c)]
+RlTrainer::GreedyPolicy with_context_onehot(RlTrainer::GreedyPolicy inner, int64_t c, int64_t k) {
+  return [inner = std::move(inner), c, k](const at::Tensor& obs) {
+    at::Tensor onehot = at::zeros({obs.size(0), k}, obs.options());
+    onehot.select(1, c).fill_(1.0);
+    return inner(at::cat({obs, onehot}, 1));
+  };
+}
+
 }  // namespace
 
 EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
@@ -203,8 +214,10 @@ struct TrainLoop::Impl {
     po.num_threads = cfg.threads;
     po.seed = cfg.seed;
     pool = std::make_unique<envs::EnvPool>(cfg.env_id, po);
+    async_eval = cfg.async_eval == 1 || (cfg.async_eval < 0 && cfg.threads >= 2);
     envs::EnvPoolOptions eo = po;
     eo.num_envs = cfg.eval_episodes;
+    if (async_eval) eo.num_threads = 1;  // the evaluation thread steps its envs itself
     eo.seed = derive_seed(cfg.seed, "eval-envs");
     eval_pool = std::make_unique<envs::EnvPool>(cfg.env_id, eo);
     spec = pool->spec();
@@ -251,51 +264,107 @@ struct TrainLoop::Impl {
     return c;
   }
 
-  void evaluate_and_log() {
-    std::vector<double> returns;
+  // ---- evaluation (spec §2.6): launched at the eval step, logged when its episodes are done ----
+
+  // what the progress row of an evaluation records besides the returns, taken at its step
+  struct PendingEval {
+    int64_t step = 0, episodes = 0, updates = 0;
+    double wall = 0, train_mean = NAN, entropy_coef = 0;
+    std::vector<double> learner_values;
+    std::vector<double> returns, ctx_means;  // filled by the episodes
+    double eval_s = 0;                       // their wall time
+    std::exception_ptr error;
+    std::thread worker;                      // async evaluation only
+  };
+  std::unique_ptr<PendingEval> pending;
+  bool async_eval = false;
+
+  // the episodes of one evaluation: M greedy episodes, for InfoGAIL M per context
+  void run_eval(PendingEval& pe, const RlTrainer::GreedyPolicy& greedy, bool reseed) {
+    const double t0 = now_seconds();
     if (ctx_k == 0) {
-      returns = run_eval_episodes(*eval_pool, trainer, *scaler, !evals_done_reseed);
+      pe.returns = run_greedy_episodes(*eval_pool, greedy, *scaler, reseed);
     } else {
-      // InfoGAIL (spec §2.6): the M greedy episodes for every context, M K episodes per test
-      std::vector<double> means;
       for (int c = 0; c < ctx_k; ++c) {
-        ContextPolicy policy(trainer, c, ctx_k);
-        const auto r = run_eval_episodes(*eval_pool, policy, *scaler, !evals_done_reseed && c == 0);
+        const auto r = run_greedy_episodes(*eval_pool, with_context_onehot(greedy, c, ctx_k),
+                                           *scaler, reseed && c == 0);
         double m = 0;
         for (double x : r) m += x;
-        means.push_back(m / static_cast<double>(r.size()));
-        returns.insert(returns.end(), r.begin(), r.end());
+        pe.ctx_means.push_back(m / static_cast<double>(r.size()));
+        pe.returns.insert(pe.returns.end(), r.begin(), r.end());
       }
-      eval_ctx_means.push_back(means);
     }
-    evals_done_reseed = true;
-    evals.push_back(summarise_returns(total_step, returns));
-    const auto& e = evals.back();
-    double train_mean = std::nan("");
+    pe.eval_s = now_seconds() - t0;
+  }
+
+  void launch_eval() {
+    finish_eval();  // the eval envs' streams run one evaluation after the other
+    auto pe = std::make_unique<PendingEval>();
+    pe->step = total_step;
+    pe->episodes = episodes;
+    pe->updates = updates;
+    pe->wall = wall();
+    pe->entropy_coef = trainer.entropy_coef();
     if (!recent_returns.empty()) {
-      train_mean = 0;
-      for (double r : recent_returns) train_mean += r;
-      train_mean /= static_cast<double>(recent_returns.size());
+      double m = 0;
+      for (double r : recent_returns) m += r;
+      pe->train_mean = m / static_cast<double>(recent_returns.size());
       recent_returns.clear();
     }
-    if (static_cast<double>(total_step) > last_logged_step) {
-      const double w = wall();
-      std::vector<double> row = {static_cast<double>(total_step), w, e.mean, e.se, e.min, e.max,
-                                 train_mean, static_cast<double>(episodes),
-                                 static_cast<double>(updates),
-                                 w > 0 ? static_cast<double>(total_step) / w : 0.0,
-                                 trainer.entropy_coef()};
-      if (ctx_k > 0) row.insert(row.end(), eval_ctx_means.back().begin(), eval_ctx_means.back().end());
-      if (learner) {
-        const auto v = learner->progress_values();
-        VILD_CHECK(v.size() == learner_columns.size(), "reward learner gave ", v.size(),
-                   " progress values for ", learner_columns.size(), " columns");
-        row.insert(row.end(), v.begin(), v.end());
-      }
-      csv->write(row);
-      write_metrics_row();
-      last_logged_step = static_cast<double>(total_step);
+    if (learner) {
+      pe->learner_values = learner->progress_values();
+      VILD_CHECK(pe->learner_values.size() == learner_columns.size(), "reward learner gave ",
+                 pe->learner_values.size(), " progress values for ", learner_columns.size(),
+                 " columns");
     }
+    if (static_cast<double>(total_step) > last_logged_step) write_metrics_row();
+    const bool reseed = !evals_done_reseed;
+    evals_done_reseed = true;
+    RlTrainer::GreedyPolicy snap = async_eval ? trainer.greedy_snapshot() : RlTrainer::GreedyPolicy{};
+    if (snap) {
+      PendingEval* raw = pe.get();
+      pe->worker = std::thread([this, raw, snap = std::move(snap), reseed] {
+        try {
+          run_eval(*raw, snap, reseed);
+        } catch (...) {
+          raw->error = std::current_exception();
+        }
+      });
+      pending = std::move(pe);
+      return;
+    }
+    run_eval(*pe, [this](const at::Tensor& obs) { return trainer.act(obs, /*deterministic=*/true); },
+             reseed);
+    pending = std::move(pe);
+    finish_eval();
+  }
+
+  // waits for the pending evaluation, records it and writes its progress row
+  void finish_eval() {
+    if (!pending) return;
+    std::unique_ptr<PendingEval> pe = std::move(pending);
+    if (pe->worker.joinable()) pe->worker.join();
+    if (pe->error) std::rethrow_exception(pe->error);
+    if (ctx_k > 0) eval_ctx_means.push_back(pe->ctx_means);
+    evals.push_back(summarise_returns(pe->step, std::move(pe->returns)));
+    const auto& e = evals.back();
+    if (static_cast<double>(pe->step) > last_logged_step) {
+      const double w = pe->wall + pe->eval_s;
+      std::vector<double> row = {static_cast<double>(pe->step), w, e.mean, e.se, e.min, e.max,
+                                 pe->train_mean, static_cast<double>(pe->episodes),
+                                 static_cast<double>(pe->updates),
+                                 w > 0 ? static_cast<double>(pe->step) / w : 0.0,
+                                 pe->entropy_coef};
+      if (ctx_k > 0) row.insert(row.end(), pe->ctx_means.begin(), pe->ctx_means.end());
+      row.insert(row.end(), pe->learner_values.begin(), pe->learner_values.end());
+      csv->write(row);
+      last_logged_step = static_cast<double>(pe->step);
+    }
+  }
+
+  ~Impl() {
+    // an exception left an evaluation running: let it end before its envs go away
+    if (pending && pending->worker.joinable()) pending->worker.join();
   }
 
   void progress_line(ProgressLine& line) {
@@ -496,6 +565,7 @@ struct TrainLoop::Impl {
   }
 
   void save_checkpoint() {
+    finish_eval();  // the checkpoint holds every evaluation up to its step and the eval envs' state
     const bool keep_buffer = trainer.on_policy() || cfg.save_buffer;
     const std::string old_buffer = buffer_file;
     if (keep_buffer) {
@@ -685,7 +755,7 @@ struct TrainLoop::Impl {
     double last_line = -1;
     for (;;) {
       if (total_step >= next_eval) {
-        evaluate_and_log();
+        launch_eval();
         next_eval += cfg.eval_every;
         while (next_eval <= total_step) next_eval += cfg.eval_every;
       }
@@ -706,6 +776,7 @@ struct TrainLoop::Impl {
         last_line = t;
       }
     }
+    finish_eval();
     progress_line(line);
     line.finish();
     save_checkpoint();

@@ -35,6 +35,9 @@ struct TrainConfig {
   uint64_t seed = 1;
   int num_envs = 1;             // training envs in the pool (the reference uses 1)
   int threads = 1;              // env pool threads
+  /// evaluate on a second thread while training goes on (the same episodes and returns: a frozen
+  /// copy of the greedy policy on the separate evaluation envs); -1 = when threads >= 2
+  int async_eval = -1;
   int64_t eval_every = 0;       // E; 0 = max(1, steps / 1000) as the reference
   int eval_episodes = 10;       // M
   int final_window = 100;       // final score = mean of the last this many evaluations

@@ -8,6 +8,7 @@
 
 #include "algorithms/rl/rl_util.h"
 #include "vild/error.h"
+#include "nets/module_utils.h"
 
 namespace vild::algo {
 
@@ -32,6 +33,20 @@ at::Tensor GaussianOnPolicyTrainer::act(const at::Tensor& obs, bool deterministi
   c10::NoGradGuard no_grad;
   if (deterministic) return policy_->greedy_action(obs);
   return policy_->sample_action(obs, gen_);
+}
+
+RlTrainer::GreedyPolicy GaussianOnPolicyTrainer::greedy_snapshot() {
+  if (!snapshot_) {
+    nets::GlobalRngGuard keep;  // the copy's random init must not move the global stream
+    snapshot_ = nets::GaussianPolicy(policy_->options());
+    for (auto& p : snapshot_->parameters()) p.requires_grad_(false);
+  }
+  nets::hard_update(*snapshot_, *policy_);
+  nets::GaussianPolicy s = snapshot_;
+  return [s](const at::Tensor& obs) mutable {
+    c10::NoGradGuard no_grad;
+    return s->greedy_action(obs);
+  };
 }
 
 at::Tensor GaussianOnPolicyTrainer::log_prob(const at::Tensor& obs, const at::Tensor& act) {

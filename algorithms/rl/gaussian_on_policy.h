@@ -31,6 +31,7 @@ class GaussianOnPolicyTrainer : public RlTrainer {
   /// stochastic action, or the tanh-bounded mean when deterministic
   at::Tensor act(const at::Tensor& obs, bool deterministic) override;
   at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) override;
+  GreedyPolicy greedy_snapshot() override;
   void seed_sampler(uint64_t seed) override { gen_.set_current_seed(seed); }
   /// one update on buffer.all() (time order, whole episodes) with relabelled rewards; does not
   /// clear the buffer
@@ -55,6 +56,7 @@ class GaussianOnPolicyTrainer : public RlTrainer {
   std::unique_ptr<torch::optim::Adam> value_optim_;
   at::Generator gen_;
   int64_t updates_ = 0;
+  nets::GaussianPolicy snapshot_{nullptr};  // greedy_snapshot()'s copy, built on first use
 };
 
 }  // namespace vild::algo

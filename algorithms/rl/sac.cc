@@ -97,6 +97,20 @@ at::Tensor Sac::act(const at::Tensor& obs, bool deterministic) {
   return actor_->sample_action(obs, gen_);
 }
 
+RlTrainer::GreedyPolicy Sac::greedy_snapshot() {
+  if (!snapshot_) {
+    nets::GlobalRngGuard keep;  // the copy's random init must not move the global stream
+    snapshot_ = nets::TanhGaussianPolicy(actor_->options());
+    for (auto& p : snapshot_->parameters()) p.requires_grad_(false);
+  }
+  nets::hard_update(*snapshot_, *actor_);
+  nets::TanhGaussianPolicy s = snapshot_;
+  return [s](const at::Tensor& obs) mutable {
+    c10::NoGradGuard no_grad;
+    return s->greedy_action(obs);
+  };
+}
+
 at::Tensor Sac::log_prob(const at::Tensor& obs, const at::Tensor& act) {
   c10::NoGradGuard no_grad;
   return actor_->log_prob(obs, act);

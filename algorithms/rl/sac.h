@@ -87,6 +87,7 @@ class Sac final : public RlTrainer {
   double entropy_coef() const override;
   /// log pi of a squashed action (atanh inversion; see TanhGaussianPolicy::log_prob)
   at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) override;
+  GreedyPolicy greedy_snapshot() override;
   void seed_sampler(uint64_t seed) override { gen_.set_current_seed(seed); }
   void save(torch::serialize::OutputArchive& archive) const override;
   void load(torch::serialize::InputArchive& archive) override;
@@ -104,6 +105,7 @@ class Sac final : public RlTrainer {
  private:
   SacConfig config_;
   nets::TanhGaussianPolicy actor_{nullptr}, target_actor_{nullptr};
+  nets::TanhGaussianPolicy snapshot_{nullptr};  // greedy_snapshot()'s copy, built on first use
   nets::TwinQ critic_{nullptr}, target_critic_{nullptr};
   at::Tensor log_alpha_;
   double target_entropy_;

@@ -130,6 +130,36 @@ TEST(Train, OnPolicyResumeContinuesExactly) {
             deterministic_rows(RunDir{ref}.progress_csv()));
 }
 
+TEST(Train, AsyncEvaluationLogsTheSameRowsAndResumes) {
+  // evaluation on a second thread (a frozen copy of the greedy policy) gives the same returns
+  // as evaluating in place, for TRPO and SAC; a resumed async run continues exactly
+  const std::string trpo =
+      "train --env Pendulum-v0 --algo trpo --steps 4000 --seed 3 --eval-every 500 "
+      "--eval-episodes 3 --checkpoint-every 1000 --checkpoint-interval-s 0 --quiet --threads 2 ";
+  const std::string off = fresh_dir("async_off"), on = fresh_dir("async_on");
+  ASSERT_EQ(run_vild(trpo + "--async-eval off --out " + off).exit_code, 0);
+  const auto r = run_vild(trpo + "--async-eval on --out " + on);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto rows = deterministic_rows(RunDir{off}.progress_csv());
+  ASSERT_EQ(rows.size(), 1u + 9u);
+  EXPECT_EQ(deterministic_rows(RunDir{on}.progress_csv()), rows);
+  // stopped at 2000 steps, resumed to 4000 (async all along)
+  const std::string half = fresh_dir("async_half");
+  std::string half_cmd = trpo + "--async-eval on --out " + half;
+  half_cmd.replace(half_cmd.find("--steps 4000"), 12, "--steps 2000");
+  ASSERT_EQ(run_vild(half_cmd).exit_code, 0);
+  ASSERT_EQ(run_vild("train --resume " + half + " --steps 4000 --quiet").exit_code, 0);
+  EXPECT_EQ(deterministic_rows(RunDir{half}.progress_csv()), rows);
+
+  const std::string sac_off = fresh_dir("async_soff"), sac_on = fresh_dir("async_son");
+  ASSERT_EQ(run_vild(std::string(kSmallSac) + " --async-eval off --out " + sac_off).exit_code, 0);
+  ASSERT_EQ(run_vild(std::string(kSmallSac) + " --async-eval on --out " + sac_on).exit_code, 0);
+  EXPECT_EQ(deterministic_rows(RunDir{sac_on}.progress_csv()),
+            deterministic_rows(RunDir{sac_off}.progress_csv()));
+  EXPECT_EQ(read_json_file(RunDir{sac_on}.summary_json()).at("final_score").as_number(),
+            read_json_file(RunDir{sac_off}.summary_json()).at("final_score").as_number());
+}
+
 TEST(Train, SacImprovesPendulum) {
   // seeded learning check: 10k steps of SAC with a short warm-up
   const std::string out = fresh_dir("learn");

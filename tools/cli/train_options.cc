@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <map>
 
 #include "nets/mlp.h"
 #include "tools/cli/cli.h"
@@ -38,6 +39,12 @@ void add_train_options(CLI::App& cmd, TrainOptions& o) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd.add_option("--threads", l.threads, "Env pool threads")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd.add_option("--async-eval", l.async_eval,
+                 "Evaluate on a second thread while training goes on (same returns): auto (when "
+                 "--threads >= 2), on or off")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, int>{{"auto", -1}, {"on", 1}, {"off", 0}},
+                                          CLI::ignore_case))
+      ->default_str("auto");
   cmd.add_option("--torch-threads", o.torch_threads, "Torch intra-op threads (0: all cores)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
