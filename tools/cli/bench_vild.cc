@@ -15,6 +15,7 @@
 #include "algorithms/il/vild.h"
 #include "algorithms/rl/sac.h"
 #include "algorithms/rl/trpo.h"
+#include "tools/bench/bench_floor.h"
 #include "vild/malloc_tuning.h"
 #include "vild/reward_function.h"
 
@@ -78,6 +79,20 @@ void bench_vild_updates(std::ostream& os) {
   at::manual_seed(0);
   os << "vild bench vild (1 intra-op thread, malloc tuning " << (tuned ? "on" : "unavailable")
      << "): median wall ms [min]\n";
+  const double gflops = best_sgemm_gflops();
+  {
+    const algo::TrpoConfig tc;
+    const double trpo_floor = floor_ms(
+        trpo_update_macs({17, 100, 100, 6}, {17, 100, 100, 1}, 1000, tc.value_epochs, tc.cg_iters, 1),
+        gflops);
+    const double sac_floor = floor_ms(sac_update_macs(376, 17, {100, 100}, 256, 2), gflops);
+    char buf[240];
+    std::snprintf(buf, sizeof(buf),
+                  "  matmul floors at this core's best sgemm (%.1f GFLOP/s): the TRPO part alone "
+                  "%.2f ms, the SAC part alone %.2f ms\n",
+                  gflops, trpo_floor, sac_floor);
+    os << buf;
+  }
   const int64_t max_steps = 5000000;
   {
     algo::Trpo trpo(17, 6);
