@@ -8,7 +8,6 @@
 
 #include "algorithms/rl/rl_util.h"
 #include "vild/error.h"
-#include "nets/module_utils.h"
 
 namespace vild::algo {
 
@@ -36,17 +35,7 @@ at::Tensor GaussianOnPolicyTrainer::act(const at::Tensor& obs, bool deterministi
 }
 
 RlTrainer::GreedyPolicy GaussianOnPolicyTrainer::greedy_snapshot() {
-  if (!snapshot_) {
-    nets::GlobalRngGuard keep;  // the copy's random init must not move the global stream
-    snapshot_ = nets::GaussianPolicy(policy_->options());
-    for (auto& p : snapshot_->parameters()) p.requires_grad_(false);
-  }
-  nets::hard_update(*snapshot_, *policy_);
-  nets::GaussianPolicy s = snapshot_;
-  return [s](const at::Tensor& obs) mutable {
-    c10::NoGradGuard no_grad;
-    return s->greedy_action(obs);
-  };
+  return frozen_greedy_copy(snapshot_, policy_);
 }
 
 at::Tensor GaussianOnPolicyTrainer::log_prob(const at::Tensor& obs, const at::Tensor& act) {

@@ -7,8 +7,12 @@
 #include <cstdint>
 #include <string>
 
+#include <c10/core/GradMode.h>
+
 #include "algorithms/rl/gae.h"
+#include "nets/module_utils.h"
 #include "nets/value_net.h"
+#include "vild/rl_trainer.h"
 #include "vild/transition.h"
 
 namespace torch::optim {
@@ -32,6 +36,23 @@ GaeResult on_policy_advantages(nets::ValueNetImpl& value, const TransitionBatch&
 double fit_value(nets::ValueNetImpl& value, torch::optim::Optimizer& optim, const at::Tensor& obs,
                  const at::Tensor& returns, int epochs, int64_t minibatch, at::Generator& gen,
                  bool analytic = true);
+
+/// RlTrainer::greedy_snapshot() for a policy holder (GaussianPolicy, TanhGaussianPolicy): copies
+/// `source` into `spare` (built on first use, without moving the global random stream) and
+/// returns its greedy action
+template <typename Policy>
+RlTrainer::GreedyPolicy frozen_greedy_copy(Policy& spare, Policy& source) {
+  if (!spare) {
+    nets::GlobalRngGuard keep;  // the copy's random init must not move the global stream
+    spare = Policy(source->options());
+    for (auto& p : spare->parameters()) p.requires_grad_(false);
+  }
+  nets::hard_update(*spare, *source);
+  return [s = spare](const at::Tensor& obs) mutable {
+    c10::NoGradGuard no_grad;
+    return s->greedy_action(obs);
+  };
+}
 
 /// zero_grad, backward, step
 void optimizer_step(torch::optim::Optimizer& optim, const at::Tensor& loss);

@@ -98,17 +98,7 @@ at::Tensor Sac::act(const at::Tensor& obs, bool deterministic) {
 }
 
 RlTrainer::GreedyPolicy Sac::greedy_snapshot() {
-  if (!snapshot_) {
-    nets::GlobalRngGuard keep;  // the copy's random init must not move the global stream
-    snapshot_ = nets::TanhGaussianPolicy(actor_->options());
-    for (auto& p : snapshot_->parameters()) p.requires_grad_(false);
-  }
-  nets::hard_update(*snapshot_, *actor_);
-  nets::TanhGaussianPolicy s = snapshot_;
-  return [s](const at::Tensor& obs) mutable {
-    c10::NoGradGuard no_grad;
-    return s->greedy_action(obs);
-  };
+  return frozen_greedy_copy(snapshot_, actor_);
 }
 
 at::Tensor Sac::log_prob(const at::Tensor& obs, const at::Tensor& act) {
