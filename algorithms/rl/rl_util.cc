@@ -41,21 +41,19 @@ double value_step_analytic(const nets::MlpImpl& mlp, torch::optim::Optimizer& op
   const double loss = diff.square().mean().item<double>();
   // d mean(diff^2) / d v = 2 diff / B
   at::Tensor g = diff.mul(2.0 / static_cast<double>(x.size(0))).unsqueeze(1);
-  auto write = [](const at::Tensor& param, const at::Tensor& grad_value) {
+  // gradients straight into .grad (allocated once, then overwritten in place)
+  auto grad_of = [](const at::Tensor& param) -> at::Tensor& {
     at::Tensor& gr = param.mutable_grad();
-    if (!gr.defined()) {
-      gr = grad_value.contiguous();
-    } else {
-      gr.copy_(grad_value);
-    }
+    if (!gr.defined()) gr = at::empty_like(param);
+    return gr;
   };
-  write(head->weight, at::mm(g.t(), h));
-  write(head->bias, g.sum(0));
+  at::mm_out(grad_of(head->weight), g.t(), h);
+  at::sum_out(grad_of(head->bias), g, {0});
   at::Tensor gh = at::mm(g, head->weight);
   for (size_t k = layers.size(); k-- > 0;) {
     at::Tensor gz = gh.mul_(dact[k]);
-    write(layers[k]->weight, at::mm(gz.t(), inputs[k]));
-    write(layers[k]->bias, gz.sum(0));
+    at::mm_out(grad_of(layers[k]->weight), gz.t(), inputs[k]);
+    at::sum_out(grad_of(layers[k]->bias), gz, {0});
     if (k > 0) gh = at::mm(gz, layers[k]->weight);
   }
   step_optimizer(optim);
@@ -115,12 +113,13 @@ double fit_value(nets::ValueNetImpl& value, torch::optim::Optimizer& optim, cons
   double last = 0.0;
   for (int e = 0; e < epochs; ++e) {
     at::Tensor perm = at::randperm(n, gen, at::TensorOptions().dtype(at::kLong));
+    // the epoch's rows in shuffled order once; minibatches are then contiguous slices
+    const at::Tensor obs_p = obs.index_select(0, perm), target_p = target.index_select(0, perm);
     double sum = 0.0;
     int64_t count = 0;
     for (int64_t start = 0; start < n; start += minibatch) {
       const int64_t len = std::min(minibatch, n - start);
-      at::Tensor idx = perm.narrow(0, start, len);
-      at::Tensor x = obs.index_select(0, idx), y = target.index_select(0, idx);
+      const at::Tensor x = obs_p.narrow(0, start, len), y = target_p.narrow(0, start, len);
       if (analytic) {
         sum += value_step_analytic(*value.mlp(), optim, x, y);
       } else {
