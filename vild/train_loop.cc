@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <filesystem>
 #include <fstream>
-#include <exception>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -99,35 +99,7 @@ std::vector<double> run_eval_episodes(envs::EnvPool& pool, RlTrainer& trainer,
       scaler, reseed);
 }
 
-// InfoGAIL (spec §2.6): the greedy policy of one fixed context c, acting on [s, one-hot(c)]
-class ContextPolicy final : public RlTrainer {
- public:
-  ContextPolicy(RlTrainer& inner, int64_t context, int64_t k) : inner_(inner), c_(context), k_(k) {}
-  std::string name() const override { return inner_.name(); }
-  bool on_policy() const override { return inner_.on_policy(); }
-  int64_t batch_size() const override { return inner_.batch_size(); }
-  at::Tensor act(const at::Tensor& obs, bool deterministic) override {
-    at::Tensor onehot = at::zeros({obs.size(0), k_}, obs.options());
-    onehot.select(1, c_).fill_(1.0);
-    return inner_.act(at::cat({obs, onehot}, 1), deterministic);
-  }
-  Metrics update(ReplayBuffer& buffer, RewardFunction& reward) override {
-    return inner_.update(buffer, reward);
-  }
-  double entropy_coef() const override { return inner_.entropy_coef(); }
-  at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) override {
-    return inner_.log_prob(obs, act);
-  }
-  void seed_sampler(uint64_t seed) override { inner_.seed_sampler(seed); }
-  void save(torch::serialize::OutputArchive& archive) const override { inner_.save(archive); }
-  void load(torch::serialize::InputArchive& archive) override { inner_.load(archive); }
-
- private:
-  RlTrainer& inner_;
-  int64_t c_, k_;
-};
-
-// the greedy action of a fixed InfoGAIL context c on [s, one-hot(c)]
+// InfoGAIL (spec §2.6): the greedy action of one fixed context c, acting on [s, one-hot(c)]
 RlTrainer::GreedyPolicy with_context_onehot(RlTrainer::GreedyPolicy inner, int64_t c, int64_t k) {
   return [inner = std::move(inner), c, k](const at::Tensor& obs) {
     at::Tensor onehot = at::zeros({obs.size(0), k}, obs.options());
