@@ -59,6 +59,28 @@ double sac_update_macs(int64_t obs_dim, int64_t act_dim, const std::vector<int64
   return m;
 }
 
+double vild_update_macs(int64_t obs_dim, int64_t act_dim, int64_t workers,
+                        const std::vector<int64_t>& hidden, double batch, double agent_rows,
+                        int q_step, bool state_std) {
+  const double b = batch, kb = 2 * batch;
+  std::vector<int64_t> trunk{obs_dim + act_dim};
+  trunk.insert(trunk.end(), hidden.begin(), hidden.end());
+  const double heads = static_cast<double>(hidden.back() * workers * act_dim) * (state_std ? 2 : 1);
+  std::vector<int64_t> reward = trunk;  // the reward net on [s, a]
+  reward.push_back(1);
+  std::vector<int64_t> reward_rest(reward.begin() + 1, reward.end());
+  const double q_forward = mlp_forward_macs(trunk, b) + b * heads;
+  // q_psi step: forward, the reward on the samples and d r / d a~ (its later layers, then the
+  // action columns of its first), back through the heads and the trunk
+  const double psi = q_forward + mlp_forward_macs(reward, kb) + mlp_forward_macs(reward_rest, kb) +
+                     kb * act_dim * hidden.front() + 2 * b * heads + mlp_backward_macs(trunk, b);
+  const double omega = q_forward;  // one detached sample
+  const double rows = b + agent_rows;
+  const double reward_step = q_forward + mlp_forward_macs(reward, rows) +
+                             mlp_backward_macs(reward, rows) + 3 * mlp_forward_macs(reward, b);
+  return q_step * (psi + omega) + reward_step;
+}
+
 namespace {
 // thread CPU time: a busy machine (another process on this core) does not lower the rate
 double thread_cpu_s() {

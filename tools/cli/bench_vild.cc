@@ -80,17 +80,24 @@ void bench_vild_updates(std::ostream& os) {
   os << "vild bench vild (1 intra-op thread, malloc tuning " << (tuned ? "on" : "unavailable")
      << "): median wall ms [min]\n";
   const double gflops = best_sgemm_gflops();
+  // matmul floors: lower bounds that no single-thread implementation beats (bench_floor.h)
+  const algo::TrpoConfig tc;
+  const double trpo_floor = floor_ms(
+      trpo_update_macs({17, 100, 100, 6}, {17, 100, 100, 1}, 1000, tc.value_epochs, tc.cg_iters, 1),
+      gflops);
+  const double sac_floor = floor_ms(sac_update_macs(376, 17, {100, 100}, 256, 2), gflops);
+  auto vild_floor = [&](int64_t od, int64_t ad, double agent, int q_step, bool state_std) {
+    return floor_ms(vild_update_macs(od, ad, 10, {100, 100}, 256, agent, q_step, state_std), gflops);
+  };
   {
-    const algo::TrpoConfig tc;
-    const double trpo_floor = floor_ms(
-        trpo_update_macs({17, 100, 100, 6}, {17, 100, 100, 1}, 1000, tc.value_epochs, tc.cg_iters, 1),
-        gflops);
-    const double sac_floor = floor_ms(sac_update_macs(376, 17, {100, 100}, 256, 2), gflops);
-    char buf[240];
+    char buf[400];
     std::snprintf(buf, sizeof(buf),
-                  "  matmul floors at this core's best sgemm (%.1f GFLOP/s): the TRPO part alone "
-                  "%.2f ms, the SAC part alone %.2f ms\n",
-                  gflops, trpo_floor, sac_floor);
+                  "  matmul floors at this core's best sgemm (%.1f GFLOP/s), lower bounds:\n"
+                  "    early on-policy update (5 x VILD q_step 10 + TRPO) %.1f ms, late (q_step 1) %.1f ms,\n"
+                  "    off-policy VILD + SAC step %.2f ms (TRPO alone %.1f ms, SAC alone %.2f ms)\n",
+                  gflops, 5 * vild_floor(17, 6, 1000, 10, false) + trpo_floor,
+                  5 * vild_floor(17, 6, 1000, 1, false) + trpo_floor,
+                  vild_floor(376, 17, 256, 1, true) + sac_floor, trpo_floor, sac_floor);
     os << buf;
   }
   const int64_t max_steps = 5000000;
