@@ -28,21 +28,14 @@ at::Tensor policy_log_prob(RlTrainer& trainer, const at::Tensor& obs, const at::
 
 Airl::Airl(DemoTensors demos, const AirlConfig& config, const IlCommonConfig& common,
            const std::string& algo, const std::string& env_id)
-    : DiscriminatorLearner("airl", std::move(demos), common, algo, env_id), config_(config) {
+    : RewardNetLearner("airl", std::move(demos), common, algo, env_id), config_(config) {
   VILD_CHECK(config.reward_clip > 0, "AIRL: --airl.reward-clip must be > 0, got ",
              config.reward_clip);
-  net_ = nets::RewardNet(demos_.obs_dim(), demos_.act_dim(), common_.hidden, common_.activation,
-                         config.reward_clip);
-  optim_ = std::make_unique<torch::optim::Adam>(net_->parameters(),
-                                                torch::optim::AdamOptions(common_.lr));
+  init_reward_net(config.reward_clip, RewardOutput::kLinear);
 }
 
 Airl::~Airl() = default;
 
-at::Tensor Airl::reward(const TransitionBatch& batch) {
-  c10::NoGradGuard no_grad;
-  return net_->forward(agent_states(batch), batch.act);
-}
 
 Metrics Airl::step(const at::Tensor& s_real, const at::Tensor& a_real, const TransitionBatch& agent,
                    RlTrainer& trainer, int64_t /*total_step*/) {
@@ -72,14 +65,6 @@ std::string Airl::summary_json() const {
   return o.dump();
 }
 
-void Airl::save_state(torch::serialize::OutputArchive& archive) const {
-  save_sub(archive, "reward_net", *net_);
-  save_sub(archive, "optim", *optim_);
-}
 
-void Airl::load_state(torch::serialize::InputArchive& archive) {
-  load_sub(archive, "reward_net", *net_);
-  load_sub(archive, "optim", *optim_);
-}
 
 }  // namespace vild::algo

@@ -38,25 +38,19 @@ at::Tensor airl_loss(const at::Tensor& x_real, const at::Tensor& x_fake, const a
 at::Tensor policy_log_prob(RlTrainer& trainer, const at::Tensor& obs, const at::Tensor& act,
                            bool reference_sac);
 
-class Airl final : public DiscriminatorLearner {
+class Airl final : public RewardNetLearner {
  public:
   Airl(DemoTensors demos, const AirlConfig& config, const IlCommonConfig& common,
        const std::string& algo, const std::string& env_id);
   ~Airl() override;
-  at::Tensor reward(const TransitionBatch& batch) override;
   std::string summary_json() const override;
-  nets::RewardNet& reward_net() { return net_; }
 
  protected:
   Metrics step(const at::Tensor& s_real, const at::Tensor& a_real, const TransitionBatch& agent,
                RlTrainer& trainer, int64_t total_step) override;
-  void save_state(torch::serialize::OutputArchive& archive) const override;
-  void load_state(torch::serialize::InputArchive& archive) override;
 
  private:
   AirlConfig config_;
-  nets::RewardNet net_{nullptr};
-  std::unique_ptr<torch::optim::Adam> optim_;
 };
 
 }  // namespace vild::algo

@@ -88,4 +88,28 @@ void DiscriminatorLearner::load(torch::serialize::InputArchive& archive) {
   load_state(archive);
 }
 
+RewardNetLearner::~RewardNetLearner() = default;
+
+void RewardNetLearner::init_reward_net(double clip, RewardOutput output) {
+  output_ = output;
+  net_ = nets::RewardNet(demos_.obs_dim(), demos_.act_dim(), common_.hidden, common_.activation, clip);
+  optim_ = std::make_unique<torch::optim::Adam>(net_->parameters(),
+                                                torch::optim::AdamOptions(common_.lr));
+}
+
+at::Tensor RewardNetLearner::reward(const TransitionBatch& batch) {
+  c10::NoGradGuard no_grad;
+  return reward_from_output(net_->forward(agent_states(batch), batch.act), output_);
+}
+
+void RewardNetLearner::save_state(torch::serialize::OutputArchive& archive) const {
+  save_sub(archive, "reward_net", *net_);
+  save_sub(archive, "optim", *optim_);
+}
+
+void RewardNetLearner::load_state(torch::serialize::InputArchive& archive) {
+  load_sub(archive, "reward_net", *net_);
+  load_sub(archive, "optim", *optim_);
+}
+
 }  // namespace vild::algo

@@ -10,9 +10,11 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "algorithms/il/il_common.h"
+#include "nets/reward_net.h"
 #include "vild/reward_learner.h"
 
 namespace torch::nn {
@@ -20,6 +22,7 @@ class Module;
 }  // namespace torch::nn
 namespace torch::optim {
 class Optimizer;
+class Adam;
 }  // namespace torch::optim
 
 namespace vild::algo {
@@ -77,6 +80,30 @@ class DiscriminatorLearner : public RewardLearner {
   std::string algo_, env_id_;
   at::Generator gen_;
   FunctionReward reward_fn_;
+};
+
+/// The baselines whose discriminator is one RewardNet on [s, a] with its own Adam (ME-IRL, GAIL,
+/// AIRL, InfoGAIL): the net, its optimiser, the reward transform, reward() and the checkpoint
+/// entries "reward_net" and "optim". A derived constructor validates its options, then calls
+/// init_reward_net.
+class RewardNetLearner : public DiscriminatorLearner {
+ public:
+  using DiscriminatorLearner::DiscriminatorLearner;
+  ~RewardNetLearner() override;
+  /// reward_from_output(net(s, a), the method's transform), no gradient
+  at::Tensor reward(const TransitionBatch& batch) override;
+  nets::RewardNet& reward_net() { return net_; }
+  RewardOutput reward_output() const { return output_; }
+
+ protected:
+  /// builds the net (the reference's init draws from the global generator here) and its Adam
+  void init_reward_net(double clip, RewardOutput output);
+  void save_state(torch::serialize::OutputArchive& archive) const override;
+  void load_state(torch::serialize::InputArchive& archive) override;
+
+  RewardOutput output_ = RewardOutput::kLinear;
+  nets::RewardNet net_{nullptr};
+  std::unique_ptr<torch::optim::Adam> optim_;
 };
 
 }  // namespace vild::algo

@@ -15,23 +15,15 @@ at::Tensor gail_loss(const at::Tensor& f_real, const at::Tensor& f_fake, bool bc
 
 Gail::Gail(DemoTensors demos, const GailConfig& config, const IlCommonConfig& common,
            const std::string& algo, const std::string& env_id)
-    : DiscriminatorLearner("gail", std::move(demos), common, algo, env_id),
-      config_(config),
-      output_(bce_reward_output(common_.bce_negative)) {
+    : RewardNetLearner("gail", std::move(demos), common, algo, env_id),
+      config_(config) {
   VILD_CHECK(config.reward_clip >= 0, "GAIL: --gail.reward-clip must be >= 0, got ",
              config.reward_clip);
-  net_ = nets::RewardNet(demos_.obs_dim(), demos_.act_dim(), common_.hidden, common_.activation,
-                         config.reward_clip);
-  optim_ = std::make_unique<torch::optim::Adam>(net_->parameters(),
-                                                torch::optim::AdamOptions(common_.lr));
+  init_reward_net(config.reward_clip, bce_reward_output(common_.bce_negative));
 }
 
 Gail::~Gail() = default;
 
-at::Tensor Gail::reward(const TransitionBatch& batch) {
-  c10::NoGradGuard no_grad;
-  return reward_from_output(net_->forward(agent_states(batch), batch.act), output_);
-}
 
 Metrics Gail::step(const at::Tensor& s_real, const at::Tensor& a_real, const TransitionBatch& agent,
                    RlTrainer& /*trainer*/, int64_t /*total_step*/) {
@@ -61,14 +53,6 @@ std::string Gail::summary_json() const {
   return o.dump();
 }
 
-void Gail::save_state(torch::serialize::OutputArchive& archive) const {
-  save_sub(archive, "reward_net", *net_);
-  save_sub(archive, "optim", *optim_);
-}
 
-void Gail::load_state(torch::serialize::InputArchive& archive) {
-  load_sub(archive, "reward_net", *net_);
-  load_sub(archive, "optim", *optim_);
-}
 
 }  // namespace vild::algo

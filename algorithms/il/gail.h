@@ -24,27 +24,19 @@ struct GailConfig {
 /// or 0 with bce_negative (spec §4.5)
 at::Tensor gail_loss(const at::Tensor& f_real, const at::Tensor& f_fake, bool bce_negative);
 
-class Gail final : public DiscriminatorLearner {
+class Gail final : public RewardNetLearner {
  public:
   Gail(DemoTensors demos, const GailConfig& config, const IlCommonConfig& common,
        const std::string& algo, const std::string& env_id);
   ~Gail() override;
-  at::Tensor reward(const TransitionBatch& batch) override;
   std::string summary_json() const override;
-  nets::RewardNet& reward_net() { return net_; }
-  RewardOutput reward_output() const { return output_; }
 
  protected:
   Metrics step(const at::Tensor& s_real, const at::Tensor& a_real, const TransitionBatch& agent,
                RlTrainer& trainer, int64_t total_step) override;
-  void save_state(torch::serialize::OutputArchive& archive) const override;
-  void load_state(torch::serialize::InputArchive& archive) override;
 
  private:
   GailConfig config_;
-  RewardOutput output_;
-  nets::RewardNet net_{nullptr};
-  std::unique_ptr<torch::optim::Adam> optim_;
 };
 
 }  // namespace vild::algo

@@ -41,21 +41,19 @@ at::Tensor one_hot_contexts(const at::Tensor& contexts, int64_t k) {
 
 InfoGail::InfoGail(DemoTensors demos, const InfoGailConfig& config, const IlCommonConfig& common,
                    const std::string& algo, const std::string& env_id)
-    : DiscriminatorLearner("infogail", std::move(demos), common, algo, env_id),
+    : RewardNetLearner("infogail", std::move(demos), common, algo, env_id),
       config_(config),
       k_(config.num_contexts > 0 ? config.num_contexts : demos_.num_workers),
       loss_(parse_info_loss(config.loss)) {
   VILD_CHECK(k_ >= 1, "InfoGAIL: need at least one context, got ", k_,
              " (set --infogail.contexts)");
-  output_ = loss_ == InfoLoss::kBce ? bce_reward_output(common_.bce_negative) : RewardOutput::kLinear;
   const double clip = config.reward_clip >= 0 ? config.reward_clip : (loss_ == InfoLoss::kBce ? 0.0 : 5.0);
   VILD_CHECK(loss_ == InfoLoss::kBce || clip > 0, "InfoGAIL: the ", to_string(loss_),
              " loss needs --infogail.reward-clip > 0, got ", clip);
   const int64_t ds = demos_.obs_dim(), da = demos_.act_dim();
-  net_ = nets::RewardNet(ds, da, common_.hidden, common_.activation, clip);
+  init_reward_net(clip, loss_ == InfoLoss::kBce ? bce_reward_output(common_.bce_negative)
+                                                : RewardOutput::kLinear);
   posterior_ = nets::Mlp(ds + da, common_.hidden, common_.activation, k_);
-  optim_ = std::make_unique<torch::optim::Adam>(net_->parameters(),
-                                                torch::optim::AdamOptions(common_.lr));
   posterior_optim_ = std::make_unique<torch::optim::Adam>(posterior_->parameters(),
                                                           torch::optim::AdamOptions(common_.lr));
 }
@@ -131,15 +129,13 @@ std::string InfoGail::summary_json() const {
 }
 
 void InfoGail::save_state(torch::serialize::OutputArchive& archive) const {
-  save_sub(archive, "reward_net", *net_);
-  save_sub(archive, "optim", *optim_);
+  RewardNetLearner::save_state(archive);
   save_sub(archive, "posterior", *posterior_);
   save_sub(archive, "posterior_optim", *posterior_optim_);
 }
 
 void InfoGail::load_state(torch::serialize::InputArchive& archive) {
-  load_sub(archive, "reward_net", *net_);
-  load_sub(archive, "optim", *optim_);
+  RewardNetLearner::load_state(archive);
   load_sub(archive, "posterior", *posterior_);
   load_sub(archive, "posterior_optim", *posterior_optim_);
 }

@@ -45,7 +45,7 @@ at::Tensor infogail_reward(const at::Tensor& disc_reward, const at::Tensor& logi
 /// the one-hot contexts [B, K] of context indices [B]
 at::Tensor one_hot_contexts(const at::Tensor& contexts, int64_t k);
 
-class InfoGail final : public DiscriminatorLearner {
+class InfoGail final : public RewardNetLearner {
  public:
   InfoGail(DemoTensors demos, const InfoGailConfig& config, const IlCommonConfig& common,
            const std::string& algo, const std::string& env_id);
@@ -73,10 +73,8 @@ class InfoGail final : public DiscriminatorLearner {
   InfoGailConfig config_;
   int64_t k_;
   InfoLoss loss_;
-  RewardOutput output_;
-  nets::RewardNet net_{nullptr};
   nets::Mlp posterior_{nullptr};
-  std::unique_ptr<torch::optim::Adam> optim_, posterior_optim_;
+  std::unique_ptr<torch::optim::Adam> posterior_optim_;
 };
 
 }  // namespace vild::algo

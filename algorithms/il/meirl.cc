@@ -14,21 +14,14 @@ at::Tensor meirl_loss(const at::Tensor& x_real, const at::Tensor& x_fake) {
 
 MeIrl::MeIrl(DemoTensors demos, const MeIrlConfig& config, const IlCommonConfig& common,
              const std::string& algo, const std::string& env_id)
-    : DiscriminatorLearner("meirl", std::move(demos), common, algo, env_id), config_(config) {
+    : RewardNetLearner("meirl", std::move(demos), common, algo, env_id), config_(config) {
   VILD_CHECK(config.reward_clip > 0, "ME-IRL: --meirl.reward-clip must be > 0 (the reward is "
              "clip sigmoid(f)), got ", config.reward_clip);
-  net_ = nets::RewardNet(demos_.obs_dim(), demos_.act_dim(), common_.hidden, common_.activation,
-                         config.reward_clip);
-  optim_ = std::make_unique<torch::optim::Adam>(net_->parameters(),
-                                                torch::optim::AdamOptions(common_.lr));
+  init_reward_net(config.reward_clip, RewardOutput::kLinear);
 }
 
 MeIrl::~MeIrl() = default;
 
-at::Tensor MeIrl::reward(const TransitionBatch& batch) {
-  c10::NoGradGuard no_grad;
-  return net_->forward(agent_states(batch), batch.act);
-}
 
 Metrics MeIrl::step(const at::Tensor& s_real, const at::Tensor& a_real,
                     const TransitionBatch& agent, RlTrainer& /*trainer*/, int64_t /*total_step*/) {
@@ -52,14 +45,6 @@ std::string MeIrl::summary_json() const {
   return o.dump();
 }
 
-void MeIrl::save_state(torch::serialize::OutputArchive& archive) const {
-  save_sub(archive, "reward_net", *net_);
-  save_sub(archive, "optim", *optim_);
-}
 
-void MeIrl::load_state(torch::serialize::InputArchive& archive) {
-  load_sub(archive, "reward_net", *net_);
-  load_sub(archive, "optim", *optim_);
-}
 
 }  // namespace vild::algo

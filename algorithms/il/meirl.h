@@ -22,25 +22,19 @@ struct MeIrlConfig {
 /// -(mean(x_real) - mean(x_fake)) (spec §4.4)
 at::Tensor meirl_loss(const at::Tensor& x_real, const at::Tensor& x_fake);
 
-class MeIrl final : public DiscriminatorLearner {
+class MeIrl final : public RewardNetLearner {
  public:
   MeIrl(DemoTensors demos, const MeIrlConfig& config, const IlCommonConfig& common,
         const std::string& algo, const std::string& env_id);
   ~MeIrl() override;
-  at::Tensor reward(const TransitionBatch& batch) override;
   std::string summary_json() const override;
-  nets::RewardNet& reward_net() { return net_; }
 
  protected:
   Metrics step(const at::Tensor& s_real, const at::Tensor& a_real, const TransitionBatch& agent,
                RlTrainer& trainer, int64_t total_step) override;
-  void save_state(torch::serialize::OutputArchive& archive) const override;
-  void load_state(torch::serialize::InputArchive& archive) override;
 
  private:
   MeIrlConfig config_;
-  nets::RewardNet net_{nullptr};
-  std::unique_ptr<torch::optim::Adam> optim_;
 };
 
 }  // namespace vild::algo
