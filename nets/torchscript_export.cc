@@ -36,6 +36,26 @@ void check_info(const GaussianPolicyImpl& g, const PolicyExportInfo& info) {
   }
   VILD_CHECK(!info.env_id.empty(), "export_policy: env_id is empty, expected the gym id the "
                                    "policy was trained on (set PolicyExportInfo::env_id)");
+  VILD_CHECK(info.context_dim >= 0 && info.context_dim < g.obs_dim() &&
+                 (info.context_dim == 0 ? info.context == -1
+                                        : info.context >= 0 && info.context < info.context_dim),
+             "export_policy: context ", info.context, " of context_dim ", info.context_dim,
+             " for a policy of input width ", g.obs_dim(),
+             ", expected context_dim in [0, input width) and context in [0, context_dim) (-1 "
+             "when context_dim is 0)");
+}
+
+at::Tensor copy_of(const at::Tensor& t) {
+  return t.detach().to(at::kFloat).contiguous().clone();
+}
+
+// the first layer's (weight, bias) with InfoGAIL's one-hot input folded into the bias (exact:
+// W [s; e_c] + b = W_s s + (b + W_{:, obs_dim + c}))
+std::pair<at::Tensor, at::Tensor> first_layer(const torch::nn::Linear& l, const PolicyExportInfo& info) {
+  if (info.context_dim == 0) return {copy_of(l->weight), copy_of(l->bias)};
+  const int64_t obs_dim = l->weight.size(1) - info.context_dim;
+  return {copy_of(l->weight.narrow(1, 0, obs_dim)),
+          copy_of(l->bias + l->weight.select(1, obs_dim + info.context))};
 }
 
 // the native resolver (torch.* ops) plus `Exception`, which TorchScript otherwise only knows
@@ -52,10 +72,6 @@ struct ExportResolver : torch::jit::Resolver {
     return torch::jit::nativeResolver()->resolveType(name, loc);
   }
 };
-
-at::Tensor copy_of(const at::Tensor& t) {
-  return t.detach().to(at::kFloat).contiguous().clone();
-}
 
 // the TorchScript source: the trunk is unrolled (one line per hidden layer)
 std::string script_source(const GaussianPolicyImpl& g, bool squashed) {
@@ -104,18 +120,19 @@ torch::jit::Module build(const GaussianPolicyImpl& g, bool squashed, const Polic
   c10::NoGradGuard no_grad;
   torch::jit::Module m("vild.ExportedPolicy");
   const auto& layers = g.hidden_layers();
-  for (size_t i = 0; i < layers.size(); ++i) {
-    m.register_parameter("l" + std::to_string(i) + "_weight", copy_of(layers[i]->weight), false);
-    m.register_parameter("l" + std::to_string(i) + "_bias", copy_of(layers[i]->bias), false);
-  }
-  m.register_parameter("mean_weight", copy_of(g.mean_head()->weight), false);
-  m.register_parameter("mean_bias", copy_of(g.mean_head()->bias), false);
-  if (g.std_mode() == StdMode::kFree) {
+  // the layers that see the input: the first hidden layer, or both heads without hidden layers
+  const PolicyExportInfo plain;
+  auto reg = [&](const std::string& name, const torch::nn::Linear& l, bool input_layer) {
+    auto [w, b] = first_layer(l, input_layer ? info : plain);
+    m.register_parameter(name + "_weight", w, false);
+    m.register_parameter(name + "_bias", b, false);
+  };
+  for (size_t i = 0; i < layers.size(); ++i) reg("l" + std::to_string(i), layers[i], i == 0);
+  reg("mean", g.mean_head(), layers.empty());
+  if (g.std_mode() == StdMode::kFree)
     m.register_parameter("log_std", copy_of(g.log_std_parameter()), false);
-  } else {
-    m.register_parameter("log_std_weight", copy_of(g.log_std_head()->weight), false);
-    m.register_parameter("log_std_bias", copy_of(g.log_std_head()->bias), false);
-  }
+  else
+    reg("log_std", g.log_std_head(), layers.empty());
   // scale and offset exactly as ActionScaler computes them (float arithmetic)
   const size_t ad = info.act_low.size();
   std::vector<float> scale(ad), offset(ad);
@@ -136,7 +153,7 @@ torch::jit::Module build(const GaussianPolicyImpl& g, bool squashed, const Polic
     return l;
   };
   m.register_attribute("env_id", c10::StringType::get(), info.env_id);
-  m.register_attribute("obs_dim", c10::IntType::get(), g.obs_dim());
+  m.register_attribute("obs_dim", c10::IntType::get(), g.obs_dim() - info.context_dim);
   m.register_attribute("act_dim", c10::IntType::get(), g.act_dim());
   m.register_attribute("act_low", c10::ListType::ofFloats(), floats(info.act_low));
   m.register_attribute("act_high", c10::ListType::ofFloats(), floats(info.act_high));
@@ -144,6 +161,8 @@ torch::jit::Module build(const GaussianPolicyImpl& g, bool squashed, const Polic
   m.register_attribute("method", c10::StringType::get(), info.method);
   m.register_attribute("training_steps", c10::IntType::get(), info.training_steps);
   m.register_attribute("vild_version", c10::StringType::get(), vild::version());
+  m.register_attribute("context", c10::IntType::get(), info.context);
+  m.register_attribute("context_dim", c10::IntType::get(), info.context_dim);
   m.define(script_source(g, squashed), std::make_shared<ExportResolver>());
   m.eval();
   return m;

@@ -14,7 +14,8 @@
 // float32); a wrong observation size raises an error naming the expected size.
 //
 // Attributes: env_id (str), obs_dim (int), act_dim (int), act_low / act_high (List[float]),
-// algorithm (str), method (str), training_steps (int), vild_version (str).
+// algorithm (str), method (str), training_steps (int), vild_version (str), context and
+// context_dim (int; InfoGAIL's latent context baked in, -1 and 0 for other methods).
 //
 // This header is light: it does not include torch/script.h; include <torch/script.h> to use the
 // returned module (or call save_exported_policy, which needs nothing more).
@@ -41,6 +42,12 @@ struct PolicyExportInfo {
   std::string algorithm;            // "trpo", "ppo" or "sac"
   std::string method = "rl";        // "rl", "vild", "gail", ...
   int64_t training_steps = 0;       // env steps of the checkpoint
+  /// InfoGAIL: a policy of input [s, one-hot(c)] with context_dim = K > 0 contexts is exported
+  /// for the one context `context` in [0, K): the one-hot's weight column is folded into the
+  /// first layer's bias (W [s; e_c] + b = W_s s + (b + W_{:,c})), so the module takes the env's
+  /// raw observation like any other. 0 / -1 for plain policies.
+  int64_t context_dim = 0;
+  int64_t context = -1;
 };
 
 /// builds the TorchScript module of an unsquashed Gaussian policy (TRPO/PPO/BC)

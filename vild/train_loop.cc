@@ -111,14 +111,22 @@ RlTrainer::GreedyPolicy with_context_onehot(RlTrainer::GreedyPolicy inner, int64
 }  // namespace
 
 EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
-                           uint64_t seed, int threads) {
+                           uint64_t seed, int threads, int64_t context, int64_t context_dim) {
+  VILD_CHECK(context_dim >= 0 && (context_dim == 0 || (context >= 0 && context < context_dim)),
+             "evaluate_policy: context ", context, " with context_dim ", context_dim,
+             ", expected 0 <= context < context_dim (or context_dim 0 for a plain policy)");
   envs::EnvPoolOptions po;
   po.num_envs = episodes;
   po.num_threads = threads;
   po.seed = seed;
   envs::EnvPool pool(env_id, po);
   ActionScaler scaler(pool.spec());
-  return summarise_returns(0, run_eval_episodes(pool, trainer, scaler, true));
+  if (context_dim == 0) return summarise_returns(0, run_eval_episodes(pool, trainer, scaler, true));
+  RlTrainer::GreedyPolicy greedy = [&trainer](const at::Tensor& obs) {
+    return trainer.act(obs, /*deterministic=*/true);
+  };
+  return summarise_returns(
+      0, run_greedy_episodes(pool, with_context_onehot(greedy, context, context_dim), scaler, true));
 }
 
 // ---- the loop ----
@@ -523,6 +531,7 @@ struct TrainLoop::Impl {
     s.set("evals", ev);
     s.set("recent_returns", Json::array_of(recent_returns));
     if (ctx_k > 0) {
+      s.set("context_dim", ctx_k);  // read by vild eval/export (tools/cli/cmd_eval.cc)
       Json cj = Json::array();
       for (int64_t c : ctx) cj.push(c);
       s.set("contexts", cj);

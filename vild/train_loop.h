@@ -82,9 +82,11 @@ std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
                                         const ActionScaler& scaler, bool reseed);
 
 /// evaluates `episodes` greedy episodes of a trainer's policy on `pool`-like fresh envs; the
-/// returns are recorded in order of env index
+/// returns are recorded in order of env index. With context_dim K > 0 (InfoGAIL) the policy acts
+/// on [s, one-hot(context)], context in [0, K).
 EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
-                           uint64_t seed, int threads);
+                           uint64_t seed, int threads, int64_t context = -1,
+                           int64_t context_dim = 0);
 
 /// maps normalised policy actions ([-1, 1] per dim) to the env's bounds: the reference's
 /// NormalizeGymWrapper (a * |high| for symmetric bounds), here low + (a + 1)(high - low) / 2

@@ -226,6 +226,63 @@ TEST_F(TorchScriptExportTest, SampleIsStochasticWithinBoundsAndCentredOnMean) {
   EXPECT_GT(ss.std().item<float>(), 0.1f);
 }
 
+// InfoGAIL: a policy of [s, one-hot(c)] exported for one context acts on s alone, as the policy
+// does on [s, e_c] (the one-hot column folded into the first layer's bias)
+TEST_F(TorchScriptExportTest, ContextPolicyFoldsTheOneHotIntoTheFirstLayer) {
+  const int obs_dim = 3, k = 4;
+  for (const bool sac : {false, true}) {
+    for (const bool hidden : {true, false}) {
+      SCOPED_TRACE(std::string(sac ? "sac" : "trpo") + (hidden ? " hidden" : " linear"));
+      GaussianPolicyOptions o =
+          sac ? tanh_gaussian_options(obs_dim + k, 1) : GaussianPolicyOptions(obs_dim + k, 1);
+      o.hidden(hidden ? std::vector<int64_t>{16, 8} : std::vector<int64_t>{});
+      GaussianPolicy gp(o);
+      TanhGaussianPolicy tp(o);
+      const GaussianPolicyImpl& g = sac ? *tp->gaussian() : *gp;
+      spread_heads(g);
+      for (int64_t c : {0, 2}) {
+        PolicyExportInfo info = info_of(kPendulum, sac ? "sac" : "trpo");
+        info.context_dim = k;
+        info.context = c;
+        torch::jit::Module m = sac ? export_policy(tp, info) : export_policy(gp, info);
+        EXPECT_EQ(m.attr("obs_dim").toInt(), obs_dim);
+        EXPECT_EQ(m.attr("context").toInt(), c);
+        EXPECT_EQ(m.attr("context_dim").toInt(), k);
+        auto greedy = [&](const at::Tensor& obs) {
+          c10::NoGradGuard ng;
+          at::Tensor onehot = at::zeros({obs.size(0), k});
+          onehot.select(1, c).fill_(1.0);
+          const at::Tensor x = at::cat({obs, onehot}, 1);
+          return sac ? tp->greedy_action(x) : gp->greedy_action(x);
+        };
+        at::Tensor obs = at::randn({7, obs_dim}) * 2.0;
+        at::Tensor ref = reference_env_action(greedy(obs), info);
+        EXPECT_LE((run(m, obs) - ref).abs().max().item<float>(), 1e-5) << "context " << c;
+        expect_bad_obs_throws(m, obs_dim);
+      }
+      // contexts differ: the folded bias is not a no-op
+      PolicyExportInfo i0 = info_of(kPendulum, "trpo"), i1 = i0;
+      i0.context_dim = i1.context_dim = k;
+      i0.context = 0;
+      i1.context = 3;
+      torch::jit::Module m0 = sac ? export_policy(tp, i0) : export_policy(gp, i0);
+      torch::jit::Module m1 = sac ? export_policy(tp, i1) : export_policy(gp, i1);
+      at::Tensor obs = at::randn({5, obs_dim});
+      EXPECT_FALSE(at::allclose(run(m0, obs), run(m1, obs)));
+    }
+  }
+  GaussianPolicy p(GaussianPolicyOptions(obs_dim + k, 1));
+  PolicyExportInfo bad = info_of(kPendulum, "trpo");
+  bad.context_dim = k;
+  bad.context = k;  // out of range
+  EXPECT_THROW(export_policy(p, bad), vild::Error);
+  bad.context = -1;
+  EXPECT_THROW(export_policy(p, bad), vild::Error);
+  bad.context_dim = 0;
+  bad.context = 1;  // a context without contexts
+  EXPECT_THROW(export_policy(p, bad), vild::Error);
+}
+
 TEST_F(TorchScriptExportTest, RejectsBadBounds) {
   GaussianPolicy p(GaussianPolicyOptions(3, 2));
   PolicyExportInfo info = info_of(kPendulum, "trpo");  // one bound for two action dims

@@ -1,7 +1,7 @@
 // `vild train --method meirl|gail|airl|vail|infogail` end to end on Pendulum-v0 with the shared
 // demonstrations: seeded smoke runs (complete, finite progress.csv, the method's summary),
-// InfoGAIL's per-context evaluation and best-context report, its exact resume, and the clear
-// error of `vild eval` on an InfoGAIL checkpoint.
+// InfoGAIL's per-context evaluation and best-context report, its exact resume, and `vild eval` /
+// `vild export` of one of its contexts.
 #include <unistd.h>
 
 #include <cmath>
@@ -144,10 +144,42 @@ TEST_F(InfoGailCli, EvaluatesEveryContextAndReportsTheBest) {
   ASSERT_EQ(per.size(), 3u);
   for (const auto& p : per) EXPECT_LE(p.as_number(), s.at("best_context_score").as_number());
   EXPECT_EQ(s.at("infogail").at("contexts").as_int(), 3);
-  // eval/export of a context policy: a clear error, not a crash
-  const auto e = run_vild("eval --checkpoint " + out + " --episodes 1");
-  EXPECT_NE(e.exit_code, 0);
-  EXPECT_NE(e.output.find("InfoGAIL"), std::string::npos) << e.output;
+  // eval of one context: by default the best one, the same episodes as naming it
+  const auto e = run_vild("eval --checkpoint " + out + " --episodes 2 --json");
+  ASSERT_EQ(e.exit_code, 0) << e.output;
+  const Json je = Json::parse(e.output);
+  EXPECT_EQ(je.at("context").as_int(), best);
+  EXPECT_EQ(je.at("context_dim").as_int(), 3);
+  const auto eb = run_vild("eval --checkpoint " + out + " --episodes 2 --json --context " +
+                           std::to_string(best));
+  ASSERT_EQ(eb.exit_code, 0) << eb.output;
+  EXPECT_EQ(Json::parse(eb.output).at("mean_return").as_number(), je.at("mean_return").as_number());
+  const auto bad = run_vild("eval --checkpoint " + out + " --episodes 1 --context 3");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("0..2"), std::string::npos) << bad.output;
+  // export bakes one context in: the module takes Pendulum's 3-dim observation
+  const std::string pt = out + "/policy_c1.pt";
+  const auto x = run_vild("export --checkpoint " + out + " --out " + pt + " --context 1 --json");
+  ASSERT_EQ(x.exit_code, 0) << x.output;
+  EXPECT_EQ(Json::parse(x.output).at("context").as_int(), 1);
+  EXPECT_EQ(Json::parse(x.output).at("obs_dim").as_int(), 3);
+  EXPECT_TRUE(fs::exists(pt));
+  // ... and its episodes are those of `vild eval --context 1` (the folded bias changes the
+  // float rounding only)
+  const auto ev1 = run_vild("eval --checkpoint " + out + " --episodes 3 --seed 5 --json --context 1");
+  const auto dp1 = test::run_shell(std::string(VILD_BUILD_DIR) + "/vild_deploy --policy " + pt +
+                                   " --episodes 3 --seed 5 --json 2>&1");
+  ASSERT_EQ(ev1.exit_code, 0) << ev1.output;
+  ASSERT_EQ(dp1.exit_code, 0) << dp1.output;
+  const double m_eval = Json::parse(ev1.output).at("mean_return").as_number();
+  const double m_deploy = Json::parse(dp1.output).at("mean_return").as_number();
+  EXPECT_NEAR(m_deploy, m_eval, 1e-3 * std::abs(m_eval)) << ev1.output << "\n" << dp1.output;
+  // a plain run has no contexts to choose
+  const std::string plain = fresh_dir("plain");
+  ASSERT_EQ(run_vild(base_cmd("gail", 1000) + " --out " + plain).exit_code, 0);
+  const auto np = run_vild("eval --checkpoint " + plain + " --episodes 1 --context 0");
+  EXPECT_NE(np.exit_code, 0);
+  EXPECT_NE(np.output.find("no latent contexts"), std::string::npos) << np.output;
 }
 
 TEST_F(InfoGailCli, ResumeContinuesExactly) {

@@ -53,6 +53,10 @@ void add_collect_command(CLI::App& app) {
       levels = collect_demonstrations(o->c, *expert);
     } else {
       auto run = load_run(o->expert);
+      if (run.context_dim > 0)
+        throw UsageError("--expert: '" + o->expert + "' is an InfoGAIL run (its policy acts on "
+                         "[s, one-hot(c)]); collecting from it is not supported: evaluate one "
+                         "context with `vild eval --context C` instead");
       if (run.options->loop.env_id != o->c.env_id)
         throw UsageError("--expert: the run was trained on '" + run.options->loop.env_id +
                          "', not '" + o->c.env_id + "'");

@@ -47,13 +47,7 @@ LoadedRun load_run(const std::string& checkpoint) {
   }
   finalize_train_options(*run.options);
   const auto& o = *run.options;
-  if (o.method == "infogail")
-    throw Error("'" + ckpt.string() + "' is an InfoGAIL run: its policy takes [s, one-hot(c)] "
-                "and eval/export of context-conditioned policies is not supported; read the "
-                "per-context returns (ctx_return_c*) in its progress.csv and summary.json instead");
   const auto& spec = envs::env_spec(o.loop.env_id);
-  run.trainer = algo::make_rl_trainer(o.algo, spec.obs_dim, spec.act_dim, o.rl, o.loop.seed,
-                                      o.loop.bootstrap_truncation);
   torch::serialize::InputArchive ar;
   try {
     ar.load_from(ckpt.string());
@@ -61,14 +55,58 @@ LoadedRun load_run(const std::string& checkpoint) {
     throw Error("cannot read checkpoint '" + ckpt.string() + "' (corrupt or truncated?): " +
                 std::string(e.what()).substr(0, 200));
   }
+  c10::IValue state;
+  ar.read("loop_state", state);
+  const Json loop_state = Json::parse(state.toStringRef());
+  run.steps = loop_state.at("total_step").as_int();
+  if (o.method == "infogail") {
+    // K: the configured count, else what the loop saved (older checkpoints: the per-context means)
+    if (o.il.infogail.num_contexts > 0)
+      run.context_dim = o.il.infogail.num_contexts;
+    else if (loop_state.contains("context_dim"))
+      run.context_dim = loop_state.at("context_dim").as_int();
+    else if (loop_state.contains("eval_context_means") &&
+             !loop_state.at("eval_context_means").as_array().empty())
+      run.context_dim =
+          static_cast<int64_t>(loop_state.at("eval_context_means").as_array()[0].as_array().size());
+    VILD_CHECK(run.context_dim > 0, "'", ckpt.string(), "' is an InfoGAIL run whose number of "
+               "contexts is not recorded (no context_dim and no evaluation yet); expected a "
+               "checkpoint written after its first evaluation");
+    const fs::path summary = run_dir / "summary.json";
+    if (fs::exists(summary)) {
+      const Json js = Json::parse(read_text_file(summary.string()));
+      if (js.contains("best_context")) run.best_context = js.at("best_context").as_int();
+    }
+  }
+  run.trainer = algo::make_rl_trainer(o.algo, spec.obs_dim + run.context_dim, spec.act_dim, o.rl,
+                                      o.loop.seed, o.loop.bootstrap_truncation);
   torch::serialize::InputArchive tr;
   ar.read("trainer", tr);
   run.trainer->load(tr);
-  c10::IValue state;
-  ar.read("loop_state", state);
-  run.steps = Json::parse(state.toStringRef()).at("total_step").as_int();
   run.checkpoint = ckpt.string();
   return run;
+}
+
+int64_t resolve_context(const LoadedRun& run, int64_t requested, const std::string& flag) {
+  if (run.context_dim == 0) {
+    if (requested >= 0)
+      throw UsageError(flag + " " + std::to_string(requested) + ": the run's method '" +
+                       run.options->method + "' has no latent contexts (only InfoGAIL runs do)");
+    return -1;
+  }
+  if (requested < 0) {
+    if (run.best_context < 0)
+      throw UsageError("'" + run.checkpoint + "' is an InfoGAIL run with " +
+                       std::to_string(run.context_dim) + " contexts and no best context yet (its "
+                       "summary.json is written when the run ends): pass " + flag + " C with C in "
+                       "[0, " + std::to_string(run.context_dim - 1) + "]");
+    return run.best_context;
+  }
+  if (requested >= run.context_dim)
+    throw UsageError(flag + " " + std::to_string(requested) + ": the run has " +
+                     std::to_string(run.context_dim) + " contexts, expected 0.." +
+                     std::to_string(run.context_dim - 1));
+  return requested;
 }
 
 void add_eval_command(CLI::App& app) {
@@ -77,6 +115,7 @@ void add_eval_command(CLI::App& app) {
     std::string env, checkpoint;
     int episodes = 10, threads = 1;
     uint64_t seed = 0;
+    int64_t context = -1;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
@@ -85,29 +124,37 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--episodes", o->episodes, "Episodes")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--seed", o->seed, "Seed; env i is seeded with seed + i")->capture_default_str();
   cmd->add_option("--threads", o->threads, "Env threads")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--context", o->context,
+                  "InfoGAIL: the latent context the policy acts with (default: the run's best "
+                  "context, summary.json's best_context)");
   cmd->add_flag("--json", o->json, "Print one JSON object");
   cmd->callback([o] {
     set_torch_threads(1);
     auto run = load_run(o->checkpoint);
+    const int64_t context = resolve_context(run, o->context, "--context");
     const std::string env = o->env.empty() ? run.options->loop.env_id : o->env;
     check_env_id("--env", env);
     if (env != run.options->loop.env_id)
       throw UsageError("--env: the checkpoint was trained on '" + run.options->loop.env_id +
                        "', not '" + env + "'");
-    const auto r = evaluate_policy(env, *run.trainer, o->episodes, o->seed, o->threads);
+    const auto r = evaluate_policy(env, *run.trainer, o->episodes, o->seed, o->threads, context,
+                                   run.context_dim);
     if (o->json) {
       Json j = Json::object();
       j.set("env", env).set("algo", run.options->algo).set("checkpoint", run.checkpoint);
       j.set("training_steps", run.steps).set("episodes", o->episodes).set("seed", o->seed);
+      if (context >= 0) j.set("context", context).set("context_dim", run.context_dim);
       j.set("mean_return", r.mean).set("se_return", r.se).set("min_return", r.min);
       j.set("max_return", r.max).set("returns", Json::array_of(r.returns));
       std::cout << j.dump() << "\n";
       return;
     }
-    std::cout << fmt::format("{} {} ({} training steps) | {} greedy episodes | return mean {:.2f} "
+    const std::string ctx =
+        context >= 0 ? fmt::format(" context {} of {}", context, run.context_dim) : "";
+    std::cout << fmt::format("{} {}{} ({} training steps) | {} greedy episodes | return mean {:.2f} "
                              "(se {:.2f}) min {:.2f} max {:.2f}\n",
-                             env, run.options->algo, run.steps, o->episodes, r.mean, r.se, r.min,
-                             r.max);
+                             env, run.options->algo, ctx, run.steps, o->episodes, r.mean, r.se,
+                             r.min, r.max);
   });
 }
 

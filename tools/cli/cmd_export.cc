@@ -23,16 +23,21 @@ void add_export_command(CLI::App& app) {
       "export", "Export a run's policy as TorchScript (forward(obs) = greedy action in env units)");
   struct Opts {
     std::string checkpoint, out;
+    int64_t context = -1;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("--checkpoint", o->checkpoint, "A run directory or its checkpoints/latest.pt")
       ->required();
   cmd->add_option("--out", o->out, "The TorchScript file to write, e.g. policy.pt")->required();
+  cmd->add_option("--context", o->context,
+                  "InfoGAIL: the latent context baked into the exported policy (default: the "
+                  "run's best context, summary.json's best_context)");
   cmd->add_flag("--json", o->json, "Print one JSON object");
   cmd->callback([o] {
     set_torch_threads(1);
     auto run = load_run(o->checkpoint);
+    const int64_t context = resolve_context(run, o->context, "--context");
     const auto& spec = envs::env_spec(run.options->loop.env_id);
     nets::PolicyExportInfo info;
     info.env_id = spec.id;
@@ -41,6 +46,8 @@ void add_export_command(CLI::App& app) {
     info.algorithm = run.trainer->name();
     info.method = run.options->loop.method;
     info.training_steps = run.steps;
+    info.context_dim = run.context_dim;
+    info.context = context;
     const auto parent = std::filesystem::path(o->out).parent_path();
     if (!parent.empty() && !std::filesystem::is_directory(parent))
       throw UsageError("--out: the directory '" + parent.string() + "' does not exist");
@@ -60,11 +67,14 @@ void add_export_command(CLI::App& app) {
       j.set("out", o->out).set("checkpoint", run.checkpoint).set("env", spec.id);
       j.set("algo", info.algorithm).set("method", info.method);
       j.set("training_steps", run.steps).set("obs_dim", spec.obs_dim).set("act_dim", spec.act_dim);
+      if (context >= 0) j.set("context", context).set("context_dim", run.context_dim);
       std::cout << j.dump() << "\n";
       return;
     }
-    std::cout << fmt::format("exported {} policy of {} ({} training steps) to {}\n",
-                             info.algorithm, spec.id, run.steps, o->out);
+    const std::string ctx =
+        context >= 0 ? fmt::format(", context {} of {}", context, run.context_dim) : "";
+    std::cout << fmt::format("exported {} policy of {} ({} training steps{}) to {}\n",
+                             info.algorithm, spec.id, run.steps, ctx, o->out);
   });
 }
 

@@ -36,7 +36,15 @@ struct LoadedRun {
   std::unique_ptr<RlTrainer> trainer;
   int64_t steps = 0;
   std::string checkpoint;
+  /// InfoGAIL: the policy acts on [s, one-hot(c)] with K = context_dim contexts (0 otherwise);
+  /// best_context is summary.json's (the paper's "InfoGAIL (best)"), -1 before the run ended
+  int64_t context_dim = 0;
+  int64_t best_context = -1;
 };
+/// the context a command uses for a context-conditioned run: `requested` if >= 0 (checked
+/// against [0, K)), else the run's best context; throws naming `flag` when neither is there.
+/// For other runs `requested` must be -1 and the result is -1.
+int64_t resolve_context(const LoadedRun& run, int64_t requested, const std::string& flag);
 /// loads `<run>/config.toml` and the trainer of a checkpoint (a run dir or <run>/checkpoints/latest.pt)
 LoadedRun load_run(const std::string& checkpoint);
 
