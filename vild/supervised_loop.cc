@@ -4,7 +4,9 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
+#include <exception>
 #include <fstream>
+#include <thread>
 
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
@@ -21,13 +23,6 @@
 namespace vild {
 
 namespace {
-
-// one greedy episode per env of the pool (the train loop's procedure, vild/train_loop.h)
-std::vector<double> run_eval_episodes(envs::EnvPool& pool, SupervisedLearner& learner,
-                                      const ActionScaler& scaler, bool reseed) {
-  return run_greedy_episodes(pool, [&learner](const at::Tensor& obs) { return learner.act(obs); },
-                             scaler, reseed);
-}
 
 // CPU seconds of the calling thread (the per-step cost on a shared machine, where wall time
 // depends on the other processes)
@@ -78,7 +73,8 @@ struct SupervisedLoop::Impl {
     if (cfg.checkpoint_every <= 0) cfg.checkpoint_every = 10 * cfg.eval_every;
     envs::EnvPoolOptions eo;
     eo.num_envs = cfg.eval_episodes;
-    eo.num_threads = cfg.threads;
+    async_eval = cfg.async_eval == 1 || (cfg.async_eval < 0 && cfg.threads >= 2);
+    eo.num_threads = async_eval ? 1 : cfg.threads;  // the evaluation thread steps its envs itself
     eo.seed = derive_seed(cfg.seed, "eval-envs");  // as TrainLoop's evaluation envs
     eval_pool = std::make_unique<envs::EnvPool>(cfg.env_id, eo);
     scaler = std::make_unique<ActionScaler>(eval_pool->spec());
@@ -121,26 +117,80 @@ struct SupervisedLoop::Impl {
     metric_count = 0;
   }
 
+  // one evaluation: what is known at its step, then its episodes' returns (vild/train_loop.cc's
+  // procedure)
+  struct PendingEval {
+    int64_t step = 0;
+    double wall = 0, mse = 0;
+    std::vector<double> values;   // learner.progress_values() at the step
+    std::vector<double> returns;  // filled by the episodes
+    double eval_s = 0;            // their wall time
+    std::exception_ptr error;
+    std::thread worker;           // async evaluation only
+  };
+  std::unique_ptr<PendingEval> pending;
+  bool async_eval = false;
+
+  void run_eval(PendingEval& pe, const SupervisedLearner::GreedyPolicy& act, bool reseed) {
+    const double t0 = now_seconds();
+    pe.returns = run_greedy_episodes(*eval_pool, act, *scaler, reseed);
+    pe.eval_s = now_seconds() - t0;
+  }
+
   void evaluate_and_log() {
-    const auto returns = run_eval_episodes(*eval_pool, learner, *scaler, !evals_done_reseed);
-    evals_done_reseed = true;
-    evals.push_back(summarise_returns(step, returns));
-    last_mse = learner.train_mse();
+    finish_eval();  // the eval envs' streams run one evaluation after the other
+    auto pe = std::make_unique<PendingEval>();
+    pe->step = step;
+    pe->wall = wall();
+    last_mse = pe->mse = learner.train_mse();
     VILD_CHECK(std::isfinite(last_mse), learner.name(), ": the training MSE is ", last_mse,
                " at step ", step, " (the regression diverged; try a smaller --bc.lr)");
-    const auto& e = evals.back();
-    if (static_cast<double>(step) > last_logged_step) {
-      const double w = wall();
-      std::vector<double> row = {static_cast<double>(step), w, e.mean, e.se, e.min, e.max, last_mse,
-                                 w > 0 ? static_cast<double>(step) / w : 0.0};
-      const auto v = learner.progress_values();
-      VILD_CHECK(v.size() == extra_columns.size(), learner.name(), " gave ", v.size(),
-                 " progress values for ", extra_columns.size(), " columns");
-      row.insert(row.end(), v.begin(), v.end());
-      csv->write(row);
-      write_metrics_row();
-      last_logged_step = static_cast<double>(step);
+    pe->values = learner.progress_values();
+    VILD_CHECK(pe->values.size() == extra_columns.size(), learner.name(), " gave ",
+               pe->values.size(), " progress values for ", extra_columns.size(), " columns");
+    if (static_cast<double>(step) > last_logged_step) write_metrics_row();
+    const bool reseed = !evals_done_reseed;
+    evals_done_reseed = true;
+    SupervisedLearner::GreedyPolicy snap =
+        async_eval ? learner.greedy_snapshot() : SupervisedLearner::GreedyPolicy{};
+    if (snap) {
+      PendingEval* raw = pe.get();
+      pe->worker = std::thread([this, raw, snap = std::move(snap), reseed] {
+        try {
+          run_eval(*raw, snap, reseed);
+        } catch (...) {
+          raw->error = std::current_exception();
+        }
+      });
+      pending = std::move(pe);
+      return;
     }
+    run_eval(*pe, [this](const at::Tensor& obs) { return learner.act(obs); }, reseed);
+    pending = std::move(pe);
+    finish_eval();
+  }
+
+  // waits for the pending evaluation, records it and writes its progress row
+  void finish_eval() {
+    if (!pending) return;
+    std::unique_ptr<PendingEval> pe = std::move(pending);
+    if (pe->worker.joinable()) pe->worker.join();
+    if (pe->error) std::rethrow_exception(pe->error);
+    evals.push_back(summarise_returns(pe->step, std::move(pe->returns)));
+    const auto& e = evals.back();
+    if (static_cast<double>(pe->step) > last_logged_step) {
+      const double w = pe->wall + pe->eval_s;
+      std::vector<double> row = {static_cast<double>(pe->step), w, e.mean, e.se, e.min, e.max,
+                                 pe->mse, w > 0 ? static_cast<double>(pe->step) / w : 0.0};
+      row.insert(row.end(), pe->values.begin(), pe->values.end());
+      csv->write(row);
+      last_logged_step = static_cast<double>(pe->step);
+    }
+  }
+
+  ~Impl() {
+    // an exception left an evaluation running: let it end before its envs go away
+    if (pending && pending->worker.joinable()) pending->worker.join();
   }
 
   void progress_line(ProgressLine& line) {
@@ -176,6 +226,7 @@ struct SupervisedLoop::Impl {
   }
 
   void save_checkpoint() {
+    finish_eval();  // the checkpoint holds every evaluation up to its step and the eval envs' state
     torch::serialize::OutputArchive ar;
     torch::serialize::OutputArchive la;
     learner.save(la);

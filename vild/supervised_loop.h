@@ -3,6 +3,8 @@
 //
 // Steps are gradient steps. At every step t = 0, E, 2E, ... (before that step's update, so step 0
 // evaluates the untrained policy) the loop runs M greedy test episodes on separate evaluation envs
+// (in place, or with async_eval on a second thread from a frozen copy of the policy while the
+// gradient steps continue: the same rows, the next evaluation, a checkpoint and the end wait)
 // seeded exactly as TrainLoop seeds its own (derive_seed(seed, "eval-envs"), reseeded once, then
 // continuing their random streams, as the reference's test env) and the learner's training MSE
 // over the whole data set; a checkpoint is written every C steps (default 10 E, the reference's
@@ -16,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -47,6 +50,10 @@ class SupervisedLearner {
   /// the test action [N, act_dim] in the normalised action space for observations [N, obs_dim],
   /// no gradient
   virtual at::Tensor act(const at::Tensor& obs) = 0;
+  /// act() of a frozen copy of the current policy, safe to call on another thread while update()
+  /// runs (asynchronous evaluation); empty = not supported (the loop evaluates in place)
+  using GreedyPolicy = std::function<at::Tensor(const at::Tensor&)>;
+  virtual GreedyPolicy greedy_snapshot() { return {}; }
   /// 1/2 mean((u - mu(s))^2) over every row of the data set (reference_spec §6)
   virtual double train_mse() = 0;
   /// extra progress.csv columns and their current values
@@ -66,6 +73,9 @@ struct SupervisedConfig {
   int64_t steps = 1000000;        // gradient steps (reference_spec §6: 1M)
   uint64_t seed = 1;
   int threads = 1;                // evaluation env pool threads
+  /// evaluate on a second thread while the gradient steps go on (the same episodes and returns:
+  /// SupervisedLearner::greedy_snapshot on the evaluation envs); -1 = when threads >= 2
+  int async_eval = -1;
   int64_t eval_every = 1000;      // E
   int eval_episodes = 10;         // M
   int final_window = 100;         // W

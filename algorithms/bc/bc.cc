@@ -38,6 +38,10 @@ at::Tensor Bc::act(const at::Tensor& obs) {
   return apply_test_action(policy_->greedy_action(obs), config_.test_action);
 }
 
+SupervisedLearner::GreedyPolicy Bc::greedy_snapshot() {
+  return frozen_test_action(snapshot_, policy_, config_.test_action);
+}
+
 double Bc::train_mse() { return policy_mse(*policy_, demos_.states, demos_.actions); }
 
 std::string Bc::summary_json() const {

@@ -26,6 +26,7 @@ class Bc final : public SupervisedLearner {
   std::string name() const override { return "bc"; }
   Metrics update(int64_t step) override;
   at::Tensor act(const at::Tensor& obs) override;
+  GreedyPolicy greedy_snapshot() override;
   double train_mse() override;
   std::string summary_json() const override;
   void save(torch::serialize::OutputArchive& archive) const override;
@@ -38,6 +39,7 @@ class Bc final : public SupervisedLearner {
   BcConfig config_;
   nets::Activation activation_;
   nets::GaussianPolicy policy_{nullptr};
+  nets::GaussianPolicy snapshot_{nullptr};  // greedy_snapshot()'s frozen copy
   std::unique_ptr<torch::optim::Adam> optim_;
   at::Generator gen_;
 };

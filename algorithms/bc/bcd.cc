@@ -129,6 +129,10 @@ at::Tensor Bcd::act(const at::Tensor& obs) {
   return apply_test_action(policy_->greedy_action(obs), config_.test_action);
 }
 
+SupervisedLearner::GreedyPolicy Bcd::greedy_snapshot() {
+  return frozen_test_action(snapshot_, policy_, config_.test_action);
+}
+
 double Bcd::train_mse() { return policy_mse(*policy_, demos_.states, demos_.actions); }
 
 std::vector<double> Bcd::cov_estimate() const {

@@ -44,6 +44,7 @@ class Bcd final : public SupervisedLearner {
   Metrics pretrain() override;
   Metrics update(int64_t step) override;
   at::Tensor act(const at::Tensor& obs) override;
+  GreedyPolicy greedy_snapshot() override;
   double train_mse() override;
   std::vector<std::string> progress_columns() const override;
   std::vector<double> progress_values() const override;
@@ -60,6 +61,7 @@ class Bcd final : public SupervisedLearner {
   BcConfig config_;
   nets::Activation activation_;
   nets::GaussianPolicy policy_{nullptr};
+  nets::GaussianPolicy snapshot_{nullptr};  // greedy_snapshot()'s frozen copy
   nets::Posterior posterior_{nullptr};
   nets::WorkerNoise noise_{nullptr};
   std::unique_ptr<torch::optim::Adam> policy_optim_, psi_optim_, noise_optim_;

@@ -98,6 +98,10 @@ at::Tensor Coteaching::act(const at::Tensor& obs) {
   return apply_test_action(policy1_->greedy_action(obs), config_.test_action);
 }
 
+SupervisedLearner::GreedyPolicy Coteaching::greedy_snapshot() {
+  return frozen_test_action(snapshot_, policy1_, config_.test_action);
+}
+
 double Coteaching::train_mse() { return policy_mse(*policy1_, demos_.states, demos_.actions); }
 
 std::string Coteaching::summary_json() const {

@@ -48,6 +48,7 @@ class Coteaching final : public SupervisedLearner {
   Metrics update(int64_t step) override;
   /// net 1's test action (the reference evaluates net 1)
   at::Tensor act(const at::Tensor& obs) override;
+  GreedyPolicy greedy_snapshot() override;
   double train_mse() override;
   std::vector<std::string> progress_columns() const override { return {"forget_rate"}; }
   std::vector<double> progress_values() const override { return {last_rate_}; }
@@ -60,6 +61,7 @@ class Coteaching final : public SupervisedLearner {
   BcConfig config_;
   nets::Activation activation_;
   nets::GaussianPolicy policy1_{nullptr}, policy2_{nullptr};
+  nets::GaussianPolicy snapshot_{nullptr};  // greedy_snapshot()'s frozen copy
   std::unique_ptr<torch::optim::Adam> optim1_, optim2_;
   at::Generator gen_;
   double last_rate_ = 0;

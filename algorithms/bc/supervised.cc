@@ -5,6 +5,7 @@
 #include "algorithms/bc/bc.h"
 #include "algorithms/bc/bcd.h"
 #include "algorithms/bc/coteaching.h"
+#include "algorithms/rl/rl_util.h"
 #include "vild/error.h"
 
 namespace vild::algo {
@@ -28,6 +29,13 @@ nets::Activation resolve_bc_activation(const std::string& activation, const std:
 at::Tensor apply_test_action(const at::Tensor& mean, TestAction a) {
   // the reference's greedy_action with squash_action 1 returns tanh(mu) (reference_spec §1.1)
   return a == TestAction::kDoubleTanh ? at::tanh(mean) : mean;
+}
+
+SupervisedLearner::GreedyPolicy frozen_test_action(nets::GaussianPolicy& spare,
+                                                   nets::GaussianPolicy& policy, TestAction a) {
+  return [greedy = frozen_greedy_copy(spare, policy), a](const at::Tensor& obs) {
+    return apply_test_action(greedy(obs), a);
+  };
 }
 
 nets::GaussianPolicy make_bc_policy(int64_t obs_dim, int64_t act_dim, const BcConfig& config,

@@ -65,6 +65,11 @@ nets::Activation resolve_bc_activation(const std::string& activation, const std:
 /// the test action from the policy's (tanh-bounded) mean
 at::Tensor apply_test_action(const at::Tensor& mean, TestAction a);
 
+/// SupervisedLearner::greedy_snapshot() of the BC family: the test action of a frozen copy of
+/// `policy` (held in `spare`, made on the first call without moving the global random stream)
+SupervisedLearner::GreedyPolicy frozen_test_action(nets::GaussianPolicy& spare,
+                                                   nets::GaussianPolicy& policy, TestAction a);
+
 /// the reference's policy for the BC family: hidden/activation of the config, free log-std
 /// (unused by the losses), 0.1-scaled mean head
 nets::GaussianPolicy make_bc_policy(int64_t obs_dim, int64_t act_dim, const BcConfig& config,

@@ -119,6 +119,32 @@ TEST(BcCli, ResumeContinuesExactly) {
             read_json_file(RunDir{ref}.summary_json()).at("final_score").as_number());
 }
 
+// evaluation on a second thread (a frozen copy of the policy) logs the rows of in-place
+// evaluation, for every method, and an async run stopped and resumed equals the whole one
+TEST(BcCli, AsyncEvaluationLogsTheSameRowsAndResumes) {
+  SKIP_WITHOUT_DATA();
+  for (const std::string m : {"bc", "coteaching", "bcd"}) {
+    SCOPED_TRACE(m);
+    const std::string common = "bc --method " + m + " --env Pendulum-v0 " + demos_arg() +
+                               " --eval-every 40 --eval-episodes 3 --bcd.bc-steps 20 --seed 4 "
+                               "--checkpoint-every 40 --checkpoint-interval-s 0 --quiet";
+    const std::string sync = fresh_dir("sync_" + m), async = fresh_dir("async_" + m),
+                      part = fresh_dir("apart_" + m);
+    ASSERT_EQ(run_vild(common + " --steps 200 --async-eval off --out " + sync).exit_code, 0);
+    const auto ra = run_vild(common + " --steps 200 --threads 2 --out " + async);  // auto: on
+    ASSERT_EQ(ra.exit_code, 0) << ra.output;
+    const auto rows = deterministic_rows(RunDir{sync}.progress_csv());
+    EXPECT_EQ(rows.size(), 7u);  // the header and steps 0, 40, ..., 200
+    EXPECT_EQ(deterministic_rows(RunDir{async}.progress_csv()), rows);
+    ASSERT_EQ(run_vild(common + " --steps 100 --async-eval on --out " + part).exit_code, 0);
+    const auto rr = run_vild("bc --resume " + part + " --steps 200");
+    ASSERT_EQ(rr.exit_code, 0) << rr.output;
+    EXPECT_EQ(deterministic_rows(RunDir{part}.progress_csv()), rows);
+    EXPECT_EQ(read_json_file(RunDir{part}.summary_json()).at("final_score").as_number(),
+              read_json_file(RunDir{sync}.summary_json()).at("final_score").as_number());
+  }
+}
+
 TEST(BcCli, DoubleTanhTestActionIsAnOption) {
   SKIP_WITHOUT_DATA();
   const std::string out = fresh_dir("dt");

@@ -72,6 +72,12 @@ void add_bc_command(CLI::App& app) {
   cmd->add_option("--threads", l.threads, "Evaluation env pool threads")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd->add_option("--async-eval", l.async_eval,
+                  "Evaluate on a second thread while the gradient steps go on (same returns): auto "
+                  "(when --threads >= 2), on or off")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, int>{{"auto", -1}, {"on", 1}, {"off", 0}},
+                                          CLI::ignore_case))
+      ->default_str("auto");
   cmd->add_option("--torch-threads", o->torch_threads, "Torch intra-op threads (0: all cores)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
