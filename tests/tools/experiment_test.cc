@@ -253,6 +253,11 @@ TEST(ExperimentRun, TinySpecRunsIsInterruptedResumesAndReports) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("pendulum/sac/seed2"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(d));
+  EXPECT_EQ(r.output.find("--threads 2"), std::string::npos) << r.output;  // 2 jobs: one each
+  r = run_vild("experiment run " + spec + " --out " + d + " --jobs 1 --threads-per-run 2 --dry-run");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("--threads 2"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(d));
 
   // start the runner, stop it (SIGTERM) once a SAC run has a checkpoint and no summary yet
   const std::string vild = std::string(VILD_BUILD_DIR) + "/vild";
@@ -368,6 +373,13 @@ TEST(ExperimentRun, FailedRunIsReportedAndOthersFinish) {
   fs::remove_all(d);
   fs::remove(d + ".json");
   fs::remove(d + "b.json");
+}
+
+TEST(Experiment, ThreadsPerRunReplacesTheSpecsThreads) {
+  using V = std::vector<std::string>;
+  EXPECT_EQ(experiment::with_run_threads(V{"train", "--threads", "1", "--quiet"}, 2),
+            (V{"train", "--threads", "2", "--quiet"}));
+  EXPECT_EQ(experiment::with_run_threads(V{"bc", "--quiet"}, 2), (V{"bc", "--quiet", "--threads", "2"}));
 }
 
 TEST(ExperimentRunner, OnlySelectsByAnyCommaSeparatedSubstring) {

@@ -25,8 +25,13 @@ void add_experiment_command(CLI::App& app) {
   ra->o.jobs = std::max(1u, std::thread::hardware_concurrency());
   run->add_option("spec", ra->spec, "Spec file, or a name in tools/experiments/ (e.g. tiny, halfcheetah)")->required();
   run->add_option("--out", ra->o.out_dir, "Experiment directory (runs/, spec.json, state.json)")->required();
-  run->add_option("--jobs,-j", ra->o.jobs, "Runs at a time (each uses 1 torch + 1 env thread; default: the cores)")
+  run->add_option("--jobs,-j", ra->o.jobs, "Runs at a time (each uses 1 torch thread and --threads-per-run env threads; default: the cores)")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  run->add_option("--threads-per-run", ra->o.threads_per_run,
+                  "Env threads per run, replacing the spec's --threads (2+: evaluation on a second "
+                  "thread, same results); 0 = min(2, cores / jobs)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   run->add_option("--data", ra->data, "Directory of the demonstration data, ${data} in specs (default: "
                                       "$VILD_DATA, else ../shared/datasets/vild/TRAJ_h5 next to the repository)");

@@ -94,6 +94,11 @@ class Runner {
  public:
   Runner(const ExperimentSpec& spec, const RunnerOptions& o) : spec_(spec), o_(o) {
     vild_ = o.vild_path.empty() ? self_exe() : o.vild_path;
+    threads_ = o.threads_per_run;
+    if (threads_ <= 0) {
+      const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+      threads_ = std::clamp(cores / std::max(1, o.jobs), 1, 2);
+    }
     tty_ = o.tty >= 0 ? o.tty == 1 : (isatty(STDOUT_FILENO) && std::getenv("TERM") &&
                                       std::string(std::getenv("TERM")) != "dumb");
     for (auto& r : expand_runs(spec, o.out_dir)) {
@@ -117,7 +122,7 @@ class Runner {
     for (const auto& j : jobs_) {
       const char* what = j.status == Status::kDone ? "finished (skip)" : (j.resume ? "interrupted (resume)" : "new");
       std::cout << fmt::format("{:<40} {}\n    {}\n", j.run.id, what,
-                               quote_args(vild_, j.resume ? j.run.resume_args : j.run.start_args));
+                               quote_args(vild_, args_of(j)));
     }
     return 0;
   }
@@ -216,7 +221,7 @@ class Runner {
     j.resume = s == RunState::kInterrupted;
     if (s == RunState::kNew && fs::exists(j.run.dir)) fs::remove_all(j.run.dir);  // died before a checkpoint
     make_dirs(j.run.dir);
-    const auto& args = j.resume ? j.run.resume_args : j.run.start_args;
+    const auto args = args_of(j);
     {
       std::ofstream log(log_path(j.run), std::ios::app);
       const std::time_t t = std::time(nullptr);
@@ -471,6 +476,13 @@ class Runner {
   const ExperimentSpec& spec_;
   RunnerOptions o_;
   std::string vild_;
+  int threads_ = 1;
+
+  // the run's command line; the spec's --threads unless more threads per run were asked for
+  std::vector<std::string> args_of(const Job& j) const {
+    const auto& a = j.resume ? j.run.resume_args : j.run.start_args;
+    return threads_ > 1 ? with_run_threads(a, threads_) : a;
+  }
   bool tty_ = false;
   std::vector<Job> jobs_;
   double t0_ = 0;
@@ -513,6 +525,16 @@ struct SignalGuard {
 };
 
 }  // namespace
+
+std::vector<std::string> with_run_threads(std::vector<std::string> args, int threads) {
+  for (size_t i = 0; i + 1 < args.size(); ++i)
+    if (args[i] == "--threads") {
+      args[i + 1] = std::to_string(threads);
+      return args;
+    }
+  args.insert(args.end(), {"--threads", std::to_string(threads)});
+  return args;
+}
 
 bool run_selected(const std::string& id, const std::string& only) {
   if (only.empty()) return true;
