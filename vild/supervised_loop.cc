@@ -4,9 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <ctime>
-#include <exception>
 #include <fstream>
-#include <thread>
 
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
@@ -14,6 +12,7 @@
 #include <torch/serialize.h>
 
 #include "envs/env_pool.h"
+#include "vild/background_task.h"
 #include "vild/error.h"
 #include "vild/logger.h"
 #include "vild/seeding.h"
@@ -125,10 +124,9 @@ struct SupervisedLoop::Impl {
     std::vector<double> values;   // learner.progress_values() at the step
     std::vector<double> returns;  // filled by the episodes
     double eval_s = 0;            // their wall time
-    std::exception_ptr error;
-    std::thread worker;           // async evaluation only
   };
   std::unique_ptr<PendingEval> pending;
+  BackgroundTask eval_task;  // async evaluation (after `pending`: it goes first, joining)
   bool async_eval = false;
 
   void run_eval(PendingEval& pe, const SupervisedLearner::GreedyPolicy& act, bool reseed) {
@@ -155,14 +153,8 @@ struct SupervisedLoop::Impl {
         async_eval ? learner.greedy_snapshot() : SupervisedLearner::GreedyPolicy{};
     if (snap) {
       PendingEval* raw = pe.get();
-      pe->worker = std::thread([this, raw, snap = std::move(snap), reseed] {
-        try {
-          run_eval(*raw, snap, reseed);
-        } catch (...) {
-          raw->error = std::current_exception();
-        }
-      });
       pending = std::move(pe);
+      eval_task.start([this, raw, snap = std::move(snap), reseed] { run_eval(*raw, snap, reseed); });
       return;
     }
     run_eval(*pe, [this](const at::Tensor& obs) { return learner.act(obs); }, reseed);
@@ -174,8 +166,7 @@ struct SupervisedLoop::Impl {
   void finish_eval() {
     if (!pending) return;
     std::unique_ptr<PendingEval> pe = std::move(pending);
-    if (pe->worker.joinable()) pe->worker.join();
-    if (pe->error) std::rethrow_exception(pe->error);
+    eval_task.wait();
     evals.push_back(summarise_returns(pe->step, std::move(pe->returns)));
     const auto& e = evals.back();
     if (static_cast<double>(pe->step) > last_logged_step) {
@@ -188,10 +179,6 @@ struct SupervisedLoop::Impl {
     }
   }
 
-  ~Impl() {
-    // an exception left an evaluation running: let it end before its envs go away
-    if (pending && pending->worker.joinable()) pending->worker.join();
-  }
 
   void progress_line(ProgressLine& line) {
     const double w = wall();

@@ -3,12 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <sstream>
-#include <thread>
 
 #include <ATen/ATen.h>
 #include <ATen/CPUGeneratorImpl.h>
@@ -16,6 +14,7 @@
 #include <torch/serialize.h>
 
 #include "envs/env_pool.h"
+#include "vild/background_task.h"
 #include "envs/rng.h"
 #include "vild/error.h"
 #include "vild/logger.h"
@@ -253,10 +252,9 @@ struct TrainLoop::Impl {
     std::vector<double> learner_values;
     std::vector<double> returns, ctx_means;  // filled by the episodes
     double eval_s = 0;                       // their wall time
-    std::exception_ptr error;
-    std::thread worker;                      // async evaluation only
   };
   std::unique_ptr<PendingEval> pending;
+  BackgroundTask eval_task;  // async evaluation (after `pending`: it goes first, joining)
   bool async_eval = false;
 
   // the episodes of one evaluation: M greedy episodes, for InfoGAIL M per context
@@ -303,14 +301,8 @@ struct TrainLoop::Impl {
     RlTrainer::GreedyPolicy snap = async_eval ? trainer.greedy_snapshot() : RlTrainer::GreedyPolicy{};
     if (snap) {
       PendingEval* raw = pe.get();
-      pe->worker = std::thread([this, raw, snap = std::move(snap), reseed] {
-        try {
-          run_eval(*raw, snap, reseed);
-        } catch (...) {
-          raw->error = std::current_exception();
-        }
-      });
       pending = std::move(pe);
+      eval_task.start([this, raw, snap = std::move(snap), reseed] { run_eval(*raw, snap, reseed); });
       return;
     }
     run_eval(*pe, [this](const at::Tensor& obs) { return trainer.act(obs, /*deterministic=*/true); },
@@ -323,8 +315,7 @@ struct TrainLoop::Impl {
   void finish_eval() {
     if (!pending) return;
     std::unique_ptr<PendingEval> pe = std::move(pending);
-    if (pe->worker.joinable()) pe->worker.join();
-    if (pe->error) std::rethrow_exception(pe->error);
+    eval_task.wait();
     if (ctx_k > 0) eval_ctx_means.push_back(pe->ctx_means);
     evals.push_back(summarise_returns(pe->step, std::move(pe->returns)));
     const auto& e = evals.back();
@@ -342,10 +333,6 @@ struct TrainLoop::Impl {
     }
   }
 
-  ~Impl() {
-    // an exception left an evaluation running: let it end before its envs go away
-    if (pending && pending->worker.joinable()) pending->worker.join();
-  }
 
   void progress_line(ProgressLine& line) {
     const double w = wall();
