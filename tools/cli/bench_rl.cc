@@ -18,6 +18,7 @@
 #include "algorithms/rl/sac.h"
 #include "algorithms/rl/trpo.h"
 #include "tools/bench/bench_floor.h"
+#include "tools/bench/bench_timing.h"
 #include "vild/malloc_tuning.h"
 #include "vild/replay_buffer.h"
 #include "vild/reward_function.h"
@@ -25,34 +26,6 @@
 namespace vild::bench {
 
 namespace {
-
-struct Timing {
-  double median_ms = 0, min_ms = 0;  // wall clock
-  double cpu_ms = 0;                 // median thread CPU time (robust to a loaded machine)
-};
-
-double thread_cpu_ms() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) * 1e3 + static_cast<double>(t.tv_nsec) * 1e-6;
-}
-
-// runs fn `warmup` times, then `reps` timed times
-Timing time_it(const std::function<void()>& fn, int warmup, int reps) {
-  for (int i = 0; i < warmup; ++i) fn();
-  std::vector<double> ms, cpu;
-  for (int i = 0; i < reps; ++i) {
-    const double c0 = thread_cpu_ms();
-    auto t0 = std::chrono::steady_clock::now();
-    fn();
-    auto t1 = std::chrono::steady_clock::now();
-    cpu.push_back(thread_cpu_ms() - c0);
-    ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-  }
-  std::sort(ms.begin(), ms.end());
-  std::sort(cpu.begin(), cpu.end());
-  return {ms[ms.size() / 2], ms.front(), cpu[cpu.size() / 2]};
-}
 
 std::string fmt(const char* f, double a, double b = 0, double c = 0) {
   char buf[160];

@@ -16,25 +16,13 @@
 #include "algorithms/rl/sac.h"
 #include "algorithms/rl/trpo.h"
 #include "tools/bench/bench_floor.h"
+#include "tools/bench/bench_timing.h"
 #include "vild/malloc_tuning.h"
 #include "vild/reward_function.h"
 
 namespace vild::bench {
 
 namespace {
-
-double median_ms(const std::function<void()>& fn, int warmup, int reps, double* min_ms) {
-  for (int i = 0; i < warmup; ++i) fn();
-  std::vector<double> ms;
-  for (int i = 0; i < reps; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    fn();
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::sort(ms.begin(), ms.end());
-  *min_ms = ms.front();
-  return ms[ms.size() / 2];
-}
 
 algo::DemoTensors synthetic_demos(int64_t k, int64_t rows_per_k, int64_t ds, int64_t da) {
   algo::DemoTensors d;
@@ -64,9 +52,10 @@ TransitionBatch agent_batch(RlTrainer& t, int64_t n, int64_t ds) {
   return b;
 }
 
-void line(std::ostream& os, const char* what, double med, double mn, const char* note) {
-  char buf[200];
-  std::snprintf(buf, sizeof(buf), "  %-44s %8.2f ms  [%6.2f]  %s\n", what, med, mn, note);
+void line(std::ostream& os, const char* what, const Timing& t, const char* note) {
+  char buf[220];
+  std::snprintf(buf, sizeof(buf), "  %-44s %8.2f ms  [%6.2f] {%6.2f}  %s\n", what, t.median_ms,
+                t.min_ms, t.cpu_ms, note);
   os << buf;
 }
 
@@ -78,7 +67,7 @@ void bench_vild_updates(std::ostream& os) {
   at::set_num_threads(1);
   at::manual_seed(0);
   os << "vild bench vild (1 intra-op thread, malloc tuning " << (tuned ? "on" : "unavailable")
-     << "): median wall ms [min]\n";
+     << "): median wall ms [min wall] {median thread-CPU ms}\n";
   const double gflops = best_sgemm_gflops();
   // matmul floors: lower bounds that no single-thread implementation beats (bench_floor.h)
   const algo::TrpoConfig tc;
@@ -107,30 +96,26 @@ void bench_vild_updates(std::ostream& os) {
     algo::Vild vild(synthetic_demos(10, 1000, 17, 6), algo::VildConfig{}, common, "trpo",
                     "HalfCheetah-v2", max_steps);
     TransitionBatch b = agent_batch(trpo, 1000, 17);
-    double mn = 0;
     for (int64_t step : {int64_t{0}, max_steps}) {
-      double mn_r = 0;
-      const double r = median_ms([&] { vild.update(b, trpo, step); }, 1, 9, &mn_r);
-      const double full = median_ms(
+      const Timing r = time_it([&] { vild.update(b, trpo, step); }, 1, 9);
+      const Timing full = time_it(
           [&] {
             for (int i = 0; i < 5; ++i) vild.update(b, trpo, step);
             trpo.update_batch(b, vild.reward(b.obs, b.act));
           },
-          1, 7, &mn);
+          1, 7);
       char what[120];
       std::snprintf(what, sizeof(what), "on-policy update, q_step %d (5 x VILD + TRPO)",
                     vild.q_step_at(step));
-      line(os, what, full, mn, step == 0 ? "(authors: 388 ms; target <= 40 ms)"
-                                         : "(authors: 169 ms; target <= 20 ms)");
+      line(os, what, full, step == 0 ? "(authors: 388 ms; target <= 40 ms)"
+                                     : "(authors: 169 ms; target <= 20 ms)");
       std::snprintf(what, sizeof(what), "  one VILD update (q_step %d)", vild.q_step_at(step));
-      line(os, what, r, mn_r, "");
+      line(os, what, r, "");
     }
     const at::Tensor idx = algo::uniform_index(10000, 256, vild.generator());
-    double m1 = 0, m2 = 0;
-    const double psi = median_ms([&] { vild.psi_step(idx, 1e-4); }, 3, 31, &m1);
-    const double om = median_ms([&] { vild.omega_step(idx); }, 3, 31, &m2);
-    line(os, "    q_psi step (256 rows, antithetic)", psi, m1, "");
-    line(os, "    omega step (256 rows)", om, m2, "");
+    line(os, "    q_psi step (256 rows, antithetic)",
+         time_it([&] { vild.psi_step(idx, 1e-4); }, 3, 31), "");
+    line(os, "    omega step (256 rows)", time_it([&] { vild.omega_step(idx); }, 3, 31), "");
   }
   {
     algo::Sac sac(376, 17);
@@ -138,17 +123,15 @@ void bench_vild_updates(std::ostream& os) {
     algo::Vild vild(synthetic_demos(10, 1000, 376, 17), algo::VildConfig{}, common, "sac",
                     "Humanoid-v2", 1000000);
     TransitionBatch b = agent_batch(sac, 256, 376);
-    double mn = 0, mv = 0;
-    const double v = median_ms([&] { vild.update(b, sac, 5000); }, 2, 21, &mv);
-    const double full = median_ms(
+    const Timing v = time_it([&] { vild.update(b, sac, 5000); }, 2, 21);
+    const Timing full = time_it(
         [&] {
           vild.update(b, sac, 5000);
           sac.update_on(b, vild.reward_function());
         },
-        2, 21, &mn);
-    line(os, "off-policy step 256 x 376/17 (VILD + SAC)", full, mn,
-         "(authors: 36.7 ms; target <= 4 ms)");
-    line(os, "  VILD update alone", v, mv, "");
+        2, 21);
+    line(os, "off-policy step 256 x 376/17 (VILD + SAC)", full, "(authors: 36.7 ms; target <= 4 ms)");
+    line(os, "  VILD update alone", v, "");
   }
   at::set_num_threads(threads_before);
 }
