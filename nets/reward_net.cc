@@ -25,6 +25,13 @@ at::Tensor RewardNetImpl::logits(const at::Tensor& obs, const at::Tensor& act) {
   return logits(at::cat({obs, act}, 1));
 }
 
+at::Tensor RewardNetImpl::forward_shared_obs(const at::Tensor& obs, const at::Tensor& act) {
+  VILD_CHECK(obs.dim() == 2 && obs.size(1) == obs_dim_ && act.dim() == 2 && act.size(1) == act_dim_,
+             "reward net: expected obs [B, ", obs_dim_, "] and act [k B, ", act_dim_, "], got ",
+             obs.sizes(), " and ", act.sizes());
+  return transform(mlp_->forward_shared(obs, act).squeeze(1));
+}
+
 at::Tensor RewardNetImpl::transform(const at::Tensor& f) const {
   if (clip_ > 0) return clip_ * at::sigmoid(f);
   if (clip_ < 0) return -clip_ * at::tanh(f);

@@ -29,6 +29,10 @@ struct RewardNetImpl : torch::nn::Module {
   /// the same on separate state and action tensors
   at::Tensor forward(const at::Tensor& obs, const at::Tensor& act);
   at::Tensor logits(const at::Tensor& obs, const at::Tensor& act);
+  /// x(f) [k B] of the rows [s_i, a_j] whose states are obs [B, obs_dim] repeated k times (act
+  /// [k B, act_dim], k blocks of B rows): the first layer's state part is computed once per state
+  /// and the input gradient covers the actions only (Mlp::forward_shared)
+  at::Tensor forward_shared_obs(const at::Tensor& obs, const at::Tensor& act);
   /// x(f) for given logits
   at::Tensor transform(const at::Tensor& f) const;
 

@@ -227,10 +227,10 @@ double Vild::psi_step(const at::Tensor& idx, double entropy_weight) {
   }
   nets::PolicySample q = posterior_->sample(s, u, k, config_.antithetic, gen_);
   const int64_t rep = q.action.size(0) / s.size(0);
-  const at::Tensor s_r = rep == 1 ? s : s.repeat({rep, 1});
   const at::Tensor u_r = rep == 1 ? u : u.repeat({rep, 1});
   const at::Tensor c_r = rep == 1 ? c : c.repeat({rep, 1});
-  const at::Tensor r = reward_from_output(reward_net_->forward(s_r, q.action), output_);
+  // the antithetic pairs share their state: its part of the reward net's first layer once
+  const at::Tensor r = reward_from_output(reward_net_->forward_shared_obs(s, q.action), output_);
   const at::Tensor loss =
       vild_psi_loss(r, q.log_prob, noise_->data_term(u_r, q.action, c_r), c_r, q.mean, q.log_std,
                     entropy_weight, config_.psi_coef, config_.psi_penalty, config_.min_cov_scale);

@@ -1,16 +1,18 @@
-// ValueNet, TwinQ and the flat-parameter / target-update helpers
+// ValueNet, TwinQ, RewardNet's shared-state pass and the flat-parameter / target-update helpers
 #include <ATen/Context.h>
 #include <ATen/Functions.h>
 #include <ATen/Parallel.h>
 #include <ATen/TensorOperators.h>
 #include <c10/core/GradMode.h>
 #include <gtest/gtest.h>
+#include <torch/csrc/autograd/autograd.h>
 #include <torch/optim/adam.h>
 
 #include <algorithm>
 #include <vector>
 
 #include "nets/module_utils.h"
+#include "nets/reward_net.h"
 #include "nets/twin_q.h"
 #include "nets/value_net.h"
 #include "vild/error.h"
@@ -50,6 +52,26 @@ TEST_F(CriticsTest, TwinQIndependentHeads) {
   EXPECT_TRUE(at::allclose(shared.q1, full.q1, 1e-5, 1e-6));
   EXPECT_TRUE(at::allclose(shared.q2, full.q2, 1e-5, 1e-6));
   EXPECT_TRUE(at::allclose(q->q1_shared_obs(s, a2), full.q1, 1e-5, 1e-6));
+}
+
+// VILD's q_psi step: the antithetic pairs share their state (nets/reward_net.h)
+TEST_F(CriticsTest, RewardNetSharedObsMatchesRepeatedRowsWithTheirActionGradient) {
+  for (double clip : {5.0, 0.0}) {
+    RewardNet r(6, 3, std::vector<int64_t>{16, 8}, Activation::kTanh, clip);
+    at::Tensor s = at::randn({5, 6});
+    at::Tensor a1 = at::randn({10, 3}).requires_grad_(true);
+    at::Tensor a2 = a1.detach().clone().requires_grad_(true);
+    at::Tensor shared = r->forward_shared_obs(s, a1);
+    at::Tensor full = r->forward(s.repeat({2, 1}), a2);
+    ASSERT_EQ(shared.sizes(), full.sizes());
+    EXPECT_TRUE(at::allclose(shared, full, 1e-5, 1e-6)) << clip;
+    at::Tensor g1 = torch::autograd::grad({shared.sum()}, {a1})[0];
+    at::Tensor g2 = torch::autograd::grad({full.sum()}, {a2})[0];
+    EXPECT_TRUE(at::allclose(g1, g2, 1e-5, 1e-6)) << clip;
+  }
+  RewardNet r(6, 3);
+  EXPECT_THROW(r->forward_shared_obs(at::randn({5, 7}), at::randn({10, 3})), vild::Error);
+  EXPECT_THROW(r->forward_shared_obs(at::randn({5, 6}), at::randn({7, 3})), vild::Error);
 }
 
 TEST_F(CriticsTest, FlatParametersRoundTrip) {
