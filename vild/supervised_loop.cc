@@ -179,7 +179,6 @@ struct SupervisedLoop::Impl {
     }
   }
 
-
   void progress_line(ProgressLine& line) {
     const double w = wall();
     const double rate = step > 0 ? static_cast<double>(step) / std::max(w, 1e-9) : 0;
