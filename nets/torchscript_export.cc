@@ -173,12 +173,14 @@ torch::jit::Module build(const GaussianPolicyImpl& g, bool squashed, const Polic
 torch::jit::Module export_policy(const GaussianPolicy& policy, const PolicyExportInfo& info) {
   VILD_CHECK(!policy.is_empty(), "export_policy: the GaussianPolicy holder is empty (nullptr), "
                                  "expected a constructed policy");
-  return build(*policy, /*squashed=*/false, info);
+  return build(*policy, /*squashed=*/info.extra_tanh, info);
 }
 
 torch::jit::Module export_policy(const TanhGaussianPolicy& policy, const PolicyExportInfo& info) {
   VILD_CHECK(!policy.is_empty(), "export_policy: the TanhGaussianPolicy holder is empty "
                                  "(nullptr), expected a constructed policy");
+  VILD_CHECK(!info.extra_tanh, "export_policy: extra_tanh is for unsquashed Gaussian policies "
+                               "(the BC family), not a TanhGaussianPolicy, which is squashed");
   return build(*policy->gaussian(), /*squashed=*/true, info);
 }
 

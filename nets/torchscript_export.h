@@ -3,7 +3,8 @@
 // The exported torch::jit::Module holds copies of the policy's weights and its action bounds; it
 // needs nothing of vild to run (torch::jit::load in C++, torch.jit.load in Python):
 //   forward(obs) -> the deterministic action in the env's units
-//                   GaussianPolicy (TRPO/PPO): a = mean = tanh(Linear(h)) (unsquashed)
+//                   GaussianPolicy (TRPO/PPO/BC): a = mean = tanh(Linear(h)) (unsquashed;
+//                   with PolicyExportInfo::extra_tanh, BC's double-tanh test action tanh(mean))
 //                   TanhGaussianPolicy (SAC):  a = tanh(mean)
 //   sample(obs)  -> a stochastic action in the env's units
 //                   Gaussian: a = mean + sigma * randn;  SAC: a = tanh(mean + sigma * randn)
@@ -14,7 +15,8 @@
 // float32); a wrong observation size raises an error naming the expected size.
 //
 // Attributes: env_id (str), obs_dim (int), act_dim (int), act_low / act_high (List[float]),
-// algorithm (str), method (str), training_steps (int), vild_version (str), context and
+// algorithm (str: trpo, ppo, sac or supervised), method (str), training_steps (int),
+// vild_version (str), context and
 // context_dim (int; InfoGAIL's latent context baked in, -1 and 0 for other methods).
 //
 // This header is light: it does not include torch/script.h; include <torch/script.h> to use the
@@ -48,9 +50,13 @@ struct PolicyExportInfo {
   /// raw observation like any other. 0 / -1 for plain policies.
   int64_t context_dim = 0;
   int64_t context = -1;
+  /// an unsquashed Gaussian policy exported with one more tanh on its mean: forward() =
+  /// tanh(mean), sample() = tanh(mean + sigma eps) (the BC family's reference double-tanh test
+  /// action, reference_spec §10.1)
+  bool extra_tanh = false;
 };
 
-/// builds the TorchScript module of an unsquashed Gaussian policy (TRPO/PPO/BC)
+/// builds the TorchScript module of an unsquashed Gaussian policy (TRPO/PPO/BC; see extra_tanh)
 torch::jit::Module export_policy(const GaussianPolicy& policy, const PolicyExportInfo& info);
 /// builds the TorchScript module of a tanh-squashed Gaussian policy (SAC)
 torch::jit::Module export_policy(const TanhGaussianPolicy& policy, const PolicyExportInfo& info);

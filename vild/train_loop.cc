@@ -90,14 +90,6 @@ std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
 
 namespace {
 
-// the trainer's greedy action
-std::vector<double> run_eval_episodes(envs::EnvPool& pool, RlTrainer& trainer,
-                                      const ActionScaler& scaler, bool reseed) {
-  return run_greedy_episodes(
-      pool, [&trainer](const at::Tensor& obs) { return trainer.act(obs, /*deterministic=*/true); },
-      scaler, reseed);
-}
-
 // InfoGAIL (spec §2.6): the greedy action of one fixed context c, acting on [s, one-hot(c)]
 RlTrainer::GreedyPolicy with_context_onehot(RlTrainer::GreedyPolicy inner, int64_t c, int64_t k) {
   return [inner = std::move(inner), c, k](const at::Tensor& obs) {
@@ -109,8 +101,10 @@ RlTrainer::GreedyPolicy with_context_onehot(RlTrainer::GreedyPolicy inner, int64
 
 }  // namespace
 
-EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
-                           uint64_t seed, int threads, int64_t context, int64_t context_dim) {
+EvalResult evaluate_greedy(const std::string& env_id,
+                           const std::function<at::Tensor(const at::Tensor&)>& greedy,
+                           int episodes, uint64_t seed, int threads, int64_t context,
+                           int64_t context_dim) {
   VILD_CHECK(context_dim >= 0 && (context_dim == 0 || (context >= 0 && context < context_dim)),
              "evaluate_policy: context ", context, " with context_dim ", context_dim,
              ", expected 0 <= context < context_dim (or context_dim 0 for a plain policy)");
@@ -120,12 +114,16 @@ EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int ep
   po.seed = seed;
   envs::EnvPool pool(env_id, po);
   ActionScaler scaler(pool.spec());
-  if (context_dim == 0) return summarise_returns(0, run_eval_episodes(pool, trainer, scaler, true));
-  RlTrainer::GreedyPolicy greedy = [&trainer](const at::Tensor& obs) {
-    return trainer.act(obs, /*deterministic=*/true);
-  };
   return summarise_returns(
-      0, run_greedy_episodes(pool, with_context_onehot(greedy, context, context_dim), scaler, true));
+      0, run_greedy_episodes(pool, context_dim == 0 ? greedy : with_context_onehot(greedy, context, context_dim),
+                             scaler, true));
+}
+
+EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
+                           uint64_t seed, int threads, int64_t context, int64_t context_dim) {
+  return evaluate_greedy(
+      env_id, [&trainer](const at::Tensor& obs) { return trainer.act(obs, /*deterministic=*/true); },
+      episodes, seed, threads, context, context_dim);
 }
 
 // ---- the loop ----

@@ -87,6 +87,11 @@ std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
 EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
                            uint64_t seed, int threads, int64_t context = -1,
                            int64_t context_dim = 0);
+/// the same for any greedy policy (normalised actions for [n, obs_dim (+ K)] observations)
+EvalResult evaluate_greedy(const std::string& env_id,
+                           const std::function<at::Tensor(const at::Tensor&)>& greedy,
+                           int episodes, uint64_t seed, int threads, int64_t context = -1,
+                           int64_t context_dim = 0);
 
 /// maps normalised policy actions ([-1, 1] per dim) to the env's bounds: the reference's
 /// NormalizeGymWrapper (a * |high| for symmetric bounds), here low + (a + 1)(high - low) / 2

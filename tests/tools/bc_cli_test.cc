@@ -2,6 +2,8 @@
 // directory, --resume continues exactly, usage errors.
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -142,6 +144,39 @@ TEST(BcCli, AsyncEvaluationLogsTheSameRowsAndResumes) {
     EXPECT_EQ(deterministic_rows(RunDir{part}.progress_csv()), rows);
     EXPECT_EQ(read_json_file(RunDir{part}.summary_json()).at("final_score").as_number(),
               read_json_file(RunDir{sync}.summary_json()).at("final_score").as_number());
+  }
+}
+
+// `vild eval` and `vild export` read `vild bc` runs: the exported module acts with the run's test
+// action, and vild_deploy's episodes are those of `vild eval`
+TEST(BcCli, EvalAndExportOfEveryMethodAgreeWithDeploy) {
+  SKIP_WITHOUT_DATA();
+  for (const std::string m : {"bc --test-action double-tanh", "coteaching", "bcd --bcd.bc-steps 20"}) {
+    SCOPED_TRACE(m);
+    const std::string out = fresh_dir("ex" + std::to_string(m.size()));
+    const auto r = run_vild("bc --method " + m + " --env Pendulum-v0 " + demos_arg() +
+                            " --steps 300 --eval-every 100 --eval-episodes 2 --quiet --out " + out);
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const auto ev = run_vild("eval --checkpoint " + out + " --episodes 3 --seed 5 --json");
+    ASSERT_EQ(ev.exit_code, 0) << ev.output;
+    const Json je = Json::parse(ev.output);
+    EXPECT_EQ(je.at("training_steps").as_int(), 300);
+    EXPECT_EQ(je.at("algo").as_string(), "supervised");
+    const std::string pt = out + "/policy.pt";
+    const auto ex = run_vild("export --checkpoint " + out + " --out " + pt + " --json");
+    ASSERT_EQ(ex.exit_code, 0) << ex.output;
+    EXPECT_EQ(Json::parse(ex.output).at("method").as_string(), m.substr(0, m.find(' ')));
+    const auto dp = test::run_shell(std::string(VILD_BUILD_DIR) + "/vild_deploy --policy " + pt +
+                                    " --episodes 3 --seed 5 --json 2>&1");
+    ASSERT_EQ(dp.exit_code, 0) << dp.output;
+    const double me = je.at("mean_return").as_number();
+    EXPECT_NEAR(Json::parse(dp.output).at("mean_return").as_number(), me,
+                1e-6 * std::max(1.0, std::abs(me)))
+        << ev.output << "\n" << dp.output;
+    // demonstrations are collected from RL experts only: a clear refusal
+    const auto col = run_vild("collect --env Pendulum-v0 --expert " + out + " --out " + out + "/d");
+    EXPECT_NE(col.exit_code, 0);
+    EXPECT_NE(col.output.find("vild bc"), std::string::npos) << col.output;
   }
 }
 

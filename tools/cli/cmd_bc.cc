@@ -9,6 +9,7 @@
 #include "algorithms/bc/supervised.h"
 #include "envs/registry.h"
 #include "tools/cli/cli.h"
+#include "tools/cli/train_options.h"
 #include "vild/demonstrations.h"
 #include "vild/error.h"
 #include "vild/json.h"
@@ -18,25 +19,9 @@
 
 namespace vild::cli {
 
-namespace {
-
-struct BcOptions {
-  SupervisedConfig loop;
-  std::string method;
-  std::vector<std::string> demos;
-  bool demo_per_episode = false;
-  std::string out, resume;
-  int torch_threads = 1;
-  std::string test_action = "mean";
-  algo::BcConfig bc;
-};
-
-}  // namespace
-
-void add_bc_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "bc", "Supervised baselines on the demonstrations: BC, Co-teaching, BC-D (reference_spec 6)");
-  auto o = std::make_shared<BcOptions>();
+void add_bc_options(CLI::App& app, BcOptions& opts) {
+  CLI::App* cmd = &app;
+  BcOptions* o = &opts;
   auto& l = o->loop;
   cmd->add_option("--method", o->method, "bc, coteaching or bcd")
       ->check(CLI::IsMember({"bc", "coteaching", "bcd"}))
@@ -52,7 +37,6 @@ void add_bc_command(CLI::App& app) {
   cmd->add_option("--seed", l.seed, "Seed (the paper runs seeds 1..5)")->capture_default_str();
   cmd->add_option("--out", o->out, "Run directory (config.toml, progress.csv, summary.json, checkpoints/)");
   cmd->add_option("--resume", o->resume, "Continue the run in this directory from its latest checkpoint");
-  cmd->add_option("--config", "TOML file of options (a run's config.toml works); flags override it");
   cmd->add_option("--eval-every", l.eval_every, "Evaluate every E gradient steps (before that step's update)")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -111,6 +95,14 @@ void add_bc_command(CLI::App& app) {
   cmd->add_option("--bcd.entropy-coef", b.bcd.entropy_coef, "Weight of log q in the q_psi loss")
       ->capture_default_str();
 
+}
+
+void add_bc_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "bc", "Supervised baselines on the demonstrations: BC, Co-teaching, BC-D (reference_spec 6)");
+  auto o = std::make_shared<BcOptions>();
+  add_bc_options(*cmd, *o);
+  cmd->add_option("--config", "TOML file of options (a run's config.toml works); flags override it");
   cmd->callback([o, cmd] {
     check_env_id("--env", o->loop.env_id);
     const bool resume = !o->resume.empty();

@@ -53,6 +53,9 @@ void add_collect_command(CLI::App& app) {
       levels = collect_demonstrations(o->c, *expert);
     } else {
       auto run = load_run(o->expert);
+      if (!run.trainer)
+        throw UsageError("--expert: '" + o->expert + "' is a `vild bc` run; collecting from it "
+                         "is not supported (export it with `vild export` to run it elsewhere)");
       if (run.context_dim > 0)
         throw UsageError("--expert: '" + o->expert + "' is an InfoGAIL run (its policy acts on "
                          "[s, one-hot(c)]); collecting from it is not supported: evaluate one "

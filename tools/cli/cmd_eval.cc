@@ -34,20 +34,6 @@ LoadedRun load_run(const std::string& checkpoint) {
   const fs::path config = run_dir / "config.toml";
   VILD_CHECK(fs::exists(config), "--checkpoint: no config.toml in '", run_dir.string(),
              "' (a checkpoint must stay inside its run directory: <run>/checkpoints/latest.pt)");
-  LoadedRun run;
-  run.options = std::make_shared<TrainOptions>();
-  CLI::App app;
-  add_train_options(app, *run.options);
-  app.set_config("--config");
-  app.allow_config_extras(true);
-  try {
-    app.parse(std::vector<std::string>{config.string(), "--config"});
-  } catch (const CLI::ParseError& e) {
-    throw Error("cannot read '" + config.string() + "': " + e.what());
-  }
-  finalize_train_options(*run.options);
-  const auto& o = *run.options;
-  const auto& spec = envs::env_spec(o.loop.env_id);
   torch::serialize::InputArchive ar;
   try {
     ar.load_from(ckpt.string());
@@ -58,6 +44,44 @@ LoadedRun load_run(const std::string& checkpoint) {
   c10::IValue state;
   ar.read("loop_state", state);
   const Json loop_state = Json::parse(state.toStringRef());
+  // a config.toml of `vild train` or `vild bc` (whose checkpoints say so)
+  auto parse_config = [&config](auto&& add_options) {
+    CLI::App app;
+    add_options(app);
+    app.set_config("--config");
+    app.allow_config_extras(true);
+    try {
+      app.parse(std::vector<std::string>{config.string(), "--config"});
+    } catch (const CLI::ParseError& e) {
+      throw Error("cannot read '" + config.string() + "': " + e.what());
+    }
+  };
+  LoadedRun run;
+  run.options = std::make_shared<TrainOptions>();
+  run.checkpoint = ckpt.string();
+  if (loop_state.get("format", Json("")).as_string() == "vild-supervised-checkpoint-1") {
+    BcOptions bo;
+    parse_config([&bo](CLI::App& app) { add_bc_options(app, bo); });
+    TrainOptions& o = *run.options;
+    o.loop.env_id = bo.loop.env_id;
+    o.loop.seed = bo.loop.seed;
+    o.loop.method = o.method = bo.method;
+    o.algo = "supervised";
+    const auto& spec = envs::env_spec(bo.loop.env_id);
+    run.bc_policy = algo::make_bc_policy(spec.obs_dim, spec.act_dim, bo.bc,
+                                         algo::resolve_bc_activation(bo.bc.activation, spec.id));
+    run.test_action = algo::parse_test_action(bo.test_action);
+    torch::serialize::InputArchive la, pa;
+    ar.read("learner", la);
+    la.read(bo.method == "coteaching" ? "policy1" : "policy", pa);  // Co-teaching tests net 1
+    run.bc_policy->load(pa);
+    run.steps = loop_state.at("step").as_int();
+    return run;
+  }
+  parse_config([&run](CLI::App& app) { add_train_options(app, *run.options); });
+  finalize_train_options(*run.options);
+  const auto& o = *run.options;
+  const auto& spec = envs::env_spec(o.loop.env_id);
   run.steps = loop_state.at("total_step").as_int();
   if (o.method == "infogail") {
     // K: the configured count, else what the loop saved (older checkpoints: the per-context means)
@@ -83,8 +107,16 @@ LoadedRun load_run(const std::string& checkpoint) {
   torch::serialize::InputArchive tr;
   ar.read("trainer", tr);
   run.trainer->load(tr);
-  run.checkpoint = ckpt.string();
   return run;
+}
+
+RlTrainer::GreedyPolicy greedy_policy(LoadedRun& run) {
+  if (run.bc_policy)
+    return [p = run.bc_policy, a = run.test_action](const at::Tensor& obs) mutable {
+      c10::NoGradGuard no_grad;
+      return algo::apply_test_action(p->greedy_action(obs), a);
+    };
+  return [t = run.trainer.get()](const at::Tensor& obs) { return t->act(obs, /*deterministic=*/true); };
 }
 
 int64_t resolve_context(const LoadedRun& run, int64_t requested, const std::string& flag) {
@@ -137,8 +169,8 @@ void add_eval_command(CLI::App& app) {
     if (env != run.options->loop.env_id)
       throw UsageError("--env: the checkpoint was trained on '" + run.options->loop.env_id +
                        "', not '" + env + "'");
-    const auto r = evaluate_policy(env, *run.trainer, o->episodes, o->seed, o->threads, context,
-                                   run.context_dim);
+    const auto r = evaluate_greedy(env, greedy_policy(run), o->episodes, o->seed, o->threads,
+                                   context, run.context_dim);
     if (o->json) {
       Json j = Json::object();
       j.set("env", env).set("algo", run.options->algo).set("checkpoint", run.checkpoint);

@@ -43,7 +43,7 @@ void add_export_command(CLI::App& app) {
     info.env_id = spec.id;
     info.act_low = spec.act_low;
     info.act_high = spec.act_high;
-    info.algorithm = run.trainer->name();
+    info.algorithm = run.trainer ? run.trainer->name() : run.options->algo;
     info.method = run.options->loop.method;
     info.training_steps = run.steps;
     info.context_dim = run.context_dim;
@@ -52,7 +52,11 @@ void add_export_command(CLI::App& app) {
     if (!parent.empty() && !std::filesystem::is_directory(parent))
       throw UsageError("--out: the directory '" + parent.string() + "' does not exist");
     RlTrainer* t = run.trainer.get();
-    if (auto* trpo = dynamic_cast<algo::Trpo*>(t)) {
+    if (run.bc_policy) {
+      // the BC family: forward() is the run's test action (double-tanh: tanh of the mean)
+      info.extra_tanh = run.test_action == algo::TestAction::kDoubleTanh;
+      nets::save_exported_policy(nets::export_policy(run.bc_policy, info), o->out);
+    } else if (auto* trpo = dynamic_cast<algo::Trpo*>(t)) {
       nets::save_exported_policy(nets::export_policy(trpo->policy(), info), o->out);
     } else if (auto* ppo = dynamic_cast<algo::Ppo*>(t)) {
       nets::save_exported_policy(nets::export_policy(ppo->policy(), info), o->out);

@@ -1,10 +1,12 @@
-// tools/cli/train_options.h: the options of `vild train` (shared with `vild eval`)
+// tools/cli/train_options.h: the options of `vild train` and `vild bc` (read back by `vild eval`,
+// `vild export` and `vild collect`)
 #pragma once
 
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "algorithms/bc/supervised.h"
 #include "algorithms/il/factory.h"
 #include "algorithms/rl/factory.h"
 #include "vild/train_loop.h"
@@ -30,10 +32,29 @@ struct TrainOptions {
   algo::IlConfigs il;
 };
 
+/// the options of `vild bc`
+struct BcOptions {
+  SupervisedConfig loop;
+  std::string method;
+  std::vector<std::string> demos;
+  bool demo_per_episode = false;
+  std::string out, resume;
+  int torch_threads = 1;
+  std::string test_action = "mean";
+  algo::BcConfig bc;
+};
+/// registers every option of BcOptions on `cmd` (`vild bc`; also read back from a run's config.toml)
+void add_bc_options(CLI::App& cmd, BcOptions& o);
+
 /// a finished or interrupted run: its options and its trainer with the checkpoint's weights
 struct LoadedRun {
+  /// `vild train` runs: the options as saved; `vild bc` runs: env id, method ("bc", "coteaching",
+  /// "bcd") and algo "supervised" filled in, the rest defaults
   std::shared_ptr<TrainOptions> options;
-  std::unique_ptr<RlTrainer> trainer;
+  std::unique_ptr<RlTrainer> trainer;  // null for `vild bc` runs
+  /// `vild bc` runs: the evaluated policy (Co-teaching: net 1) and the run's test action
+  nets::GaussianPolicy bc_policy{nullptr};
+  algo::TestAction test_action = algo::TestAction::kMean;
   int64_t steps = 0;
   std::string checkpoint;
   /// InfoGAIL: the policy acts on [s, one-hot(c)] with K = context_dim contexts (0 otherwise);
@@ -45,6 +66,8 @@ struct LoadedRun {
 /// against [0, K)), else the run's best context; throws naming `flag` when neither is there.
 /// For other runs `requested` must be -1 and the result is -1.
 int64_t resolve_context(const LoadedRun& run, int64_t requested, const std::string& flag);
+/// the greedy action of a loaded run's policy (BC family: its test action), in [-1, 1] units
+RlTrainer::GreedyPolicy greedy_policy(LoadedRun& run);
 /// loads `<run>/config.toml` and the trainer of a checkpoint (a run dir or <run>/checkpoints/latest.pt)
 LoadedRun load_run(const std::string& checkpoint);
 
