@@ -3,6 +3,9 @@ file(GLOB VILD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.c
 add_library(vild_cli STATIC ${VILD_CLI_SOURCES})
 target_link_libraries(vild_cli PUBLIC vild_algorithms CLI11::CLI11)
 vild_set_warnings(vild_cli)
+# where `vild experiment run NAME` finds the shipped specs when the binary is not in build/
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/experiment/spec.cc PROPERTIES
+  COMPILE_DEFINITIONS "VILD_SPEC_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/experiments\"")
 
 add_executable(vild vild_main.cc)
 target_link_libraries(vild PRIVATE vild_cli)

@@ -375,6 +375,23 @@ TEST(ExperimentRun, FailedRunIsReportedAndOthersFinish) {
   fs::remove(d + "b.json");
 }
 
+// a copy of the program outside build/ still finds the shipped specs by name (VILD_SPEC_DIR)
+TEST(Experiment, SpecNamesResolveFromACopiedBinary) {
+  const std::string dir = fresh_dir("copied_bin");
+  fs::create_directories(dir);
+  const std::string copy = dir + "/vild";
+  fs::copy_file(std::string(VILD_BUILD_DIR) + "/vild", copy);
+  const auto r = test::run_shell("cd " + dir + " && ./vild experiment run tiny --out " + dir +
+                                 "/exp --dry-run 2>&1");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("pendulum/sac/seed1"), std::string::npos) << r.output;
+  const auto bad = test::run_shell("cd " + dir + " && ./vild experiment run nosuch --out " + dir +
+                                   "/exp --dry-run 2>&1");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("tried"), std::string::npos) << bad.output;
+  fs::remove_all(dir);
+}
+
 TEST(Experiment, ThreadsPerRunReplacesTheSpecsThreads) {
   using V = std::vector<std::string>;
   EXPECT_EQ(experiment::with_run_threads(V{"train", "--threads", "1", "--quiet"}, 2),

@@ -230,11 +230,19 @@ ExperimentSpec load_spec(const std::string& path, SpecContext ctx, std::string* 
     if (!ec) {  // build/vild -> <repo>/tools/experiments
       candidates.push_back((exe.parent_path() / ".." / "tools" / "experiments" / (p + ".json")).string());
     }
-    for (const auto& c : candidates)
+#ifdef VILD_SPEC_DIR
+    candidates.push_back(std::string(VILD_SPEC_DIR) + "/" + p + ".json");  // the source tree built from
+#endif
+    std::string tried;
+    for (const auto& c : candidates) {
       if (fs::exists(c)) {
         p = c;
         break;
       }
+      tried += (tried.empty() ? "" : ", ") + c;
+    }
+    VILD_CHECK(fs::exists(p), "experiment spec '", path, "' not found (tried ", tried,
+               "; give a path, or a name of a file in tools/experiments/ such as 'tiny')");
   }
   VILD_CHECK(fs::exists(p), "experiment spec '", path, "' not found (give a path, or a name of a file in "
              "tools/experiments/ such as 'tiny')");
