@@ -87,17 +87,24 @@ TEST(Train, ResumeAfterSigkillContinuesExactly) {
     _exit(127);
   }
   RunDir rd{cut};
-  bool killed = false;
-  for (int i = 0; i < 6000 && !killed; ++i) {
+  bool killed = false, exited = false;
+  int status = 0;
+  // poll until the condition or the run's end (however slow a loaded machine makes it)
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(20);
+  while (!killed && !exited && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
     if (file_exists(rd.latest_checkpoint()) && file_exists(rd.progress_csv()) &&
         deterministic_rows(rd.progress_csv()).size() >= 4) {
       kill(pid, SIGKILL);
       killed = true;
+    } else {
+      exited = waitpid(pid, &status, WNOHANG) == pid;
     }
   }
-  int status = 0;
-  waitpid(pid, &status, 0);
+  if (!exited) {
+    if (!killed) kill(pid, SIGKILL);  // the deadline passed
+    waitpid(pid, &status, 0);
+  }
   ASSERT_TRUE(killed) << "the run finished before it could be killed";
   ASSERT_FALSE(file_exists(rd.summary_json()));
   const auto logged_before = deterministic_rows(rd.progress_csv());
