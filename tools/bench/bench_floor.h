@@ -30,8 +30,8 @@ double sac_update_macs(int64_t obs_dim, int64_t act_dim, const std::vector<int64
 
 /// a lower bound on the matmul multiply-adds of one VILD reward-learner update (spec 5.2-5.6):
 /// q_step (q_psi, omega) step pairs on `batch` demonstration rows (q_psi's trunk on [s, u], K mean
-/// heads, K log-std heads too when state_std; the reward net on the 2 B antithetic samples and its
-/// gradient w.r.t. them), then one reward step on B real and `agent_rows` agent rows with the
+/// heads, K log-std heads too when state_std; the reward net on the 2 B antithetic samples, whose
+/// pairs share their state's part of the first layer, and its gradient w.r.t. the actions), then one reward step on B real and `agent_rows` agent rows with the
 /// gradient penalty on B interpolated rows (counted as three passes: forward, input gradient and
 /// the parameter gradient of the penalty; autograd's double backward does more)
 double vild_update_macs(int64_t obs_dim, int64_t act_dim, int64_t workers,

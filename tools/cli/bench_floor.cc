@@ -1,5 +1,6 @@
 // the matmul floor of the benchmarks (declared in tools/bench/bench_floor.h)
 #include "tools/bench/bench_floor.h"
+#include "tools/bench/bench_timing.h"
 
 #include <ATen/Functions.h>
 #include <ATen/Parallel.h>
@@ -70,10 +71,16 @@ double vild_update_macs(int64_t obs_dim, int64_t act_dim, int64_t workers,
   reward.push_back(1);
   std::vector<int64_t> reward_rest(reward.begin() + 1, reward.end());
   const double q_forward = mlp_forward_macs(trunk, b) + b * heads;
-  // q_psi step: forward, the reward on the samples and d r / d a~ (its later layers, then the
-  // action columns of its first), back through the heads and the trunk
-  const double psi = q_forward + mlp_forward_macs(reward, kb) + mlp_forward_macs(reward_rest, kb) +
-                     kb * act_dim * hidden.front() + 2 * b * heads + mlp_backward_macs(trunk, b);
+  // q_psi step: forward, the reward on the samples (the antithetic pairs share their state, so
+  // the first layer's state columns take B rows, its action columns 2B) and d r / d a~ (its later
+  // layers, then the action columns of its first), back through the heads and the trunk
+  const double h0 = static_cast<double>(hidden.front());
+  const double reward_on_samples = b * static_cast<double>(obs_dim) * h0 +
+                                   kb * static_cast<double>(act_dim) * h0 +
+                                   mlp_forward_macs(reward_rest, kb);
+  const double psi = q_forward + reward_on_samples + mlp_forward_macs(reward_rest, kb) +
+                     kb * static_cast<double>(act_dim) * h0 + 2 * b * heads +
+                     mlp_backward_macs(trunk, b);
   const double omega = q_forward;  // one detached sample
   const double rows = b + agent_rows;
   const double reward_step = q_forward + mlp_forward_macs(reward, rows) +
@@ -83,11 +90,7 @@ double vild_update_macs(int64_t obs_dim, int64_t act_dim, int64_t workers,
 
 namespace {
 // thread CPU time: a busy machine (another process on this core) does not lower the rate
-double thread_cpu_s() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_nsec) * 1e-9;
-}
+double thread_cpu_s() { return 1e-3 * thread_cpu_ms(); }
 }  // namespace
 
 double best_sgemm_gflops() {
