@@ -8,8 +8,12 @@ BackgroundTask::~BackgroundTask() {
   if (worker_.joinable()) worker_.join();
 }
 
-void BackgroundTask::start(std::function<void()> work) {
+void BackgroundTask::run(std::function<void()> work, bool on_thread) {
   wait();
+  if (!on_thread) {
+    work();
+    return;
+  }
   worker_ = std::thread([this, work = std::move(work)] {
     try {
       work();

@@ -17,8 +17,9 @@ class BackgroundTask {
   /// waits for unfinished work (an exception it threw is dropped: the owner is going away)
   ~BackgroundTask();
 
-  /// runs `work` on a new thread; waits for the previous work first (rethrowing its exception)
-  void start(std::function<void()> work);
+  /// waits for the previous work (rethrowing its exception), then runs `work` on a new thread
+  /// (on_thread) or right here (its exception then propagates at once)
+  void run(std::function<void()> work, bool on_thread);
   /// waits for the work started last, if any; rethrows the exception it threw
   void wait();
 

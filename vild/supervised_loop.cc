@@ -151,15 +151,13 @@ struct SupervisedLoop::Impl {
     evals_done_reseed = true;
     SupervisedLearner::GreedyPolicy snap =
         async_eval ? learner.greedy_snapshot() : SupervisedLearner::GreedyPolicy{};
-    if (snap) {
-      PendingEval* raw = pe.get();
-      pending = std::move(pe);
-      eval_task.start([this, raw, snap = std::move(snap), reseed] { run_eval(*raw, snap, reseed); });
-      return;
-    }
-    run_eval(*pe, [this](const at::Tensor& obs) { return learner.act(obs); }, reseed);
+    const bool on_thread = static_cast<bool>(snap);
+    if (!on_thread) snap = [this](const at::Tensor& obs) { return learner.act(obs); };
+    PendingEval* raw = pe.get();
     pending = std::move(pe);
-    finish_eval();
+    eval_task.run([this, raw, snap = std::move(snap), reseed] { run_eval(*raw, snap, reseed); },
+                  on_thread);
+    if (!on_thread) finish_eval();
   }
 
   // waits for the pending evaluation, records it and writes its progress row

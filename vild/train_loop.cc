@@ -119,13 +119,6 @@ EvalResult evaluate_greedy(const std::string& env_id,
                              scaler, true));
 }
 
-EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
-                           uint64_t seed, int threads, int64_t context, int64_t context_dim) {
-  return evaluate_greedy(
-      env_id, [&trainer](const at::Tensor& obs) { return trainer.act(obs, /*deterministic=*/true); },
-      episodes, seed, threads, context, context_dim);
-}
-
 // ---- the loop ----
 
 struct TrainLoop::Impl {
@@ -297,16 +290,14 @@ struct TrainLoop::Impl {
     const bool reseed = !evals_done_reseed;
     evals_done_reseed = true;
     RlTrainer::GreedyPolicy snap = async_eval ? trainer.greedy_snapshot() : RlTrainer::GreedyPolicy{};
-    if (snap) {
-      PendingEval* raw = pe.get();
-      pending = std::move(pe);
-      eval_task.start([this, raw, snap = std::move(snap), reseed] { run_eval(*raw, snap, reseed); });
-      return;
-    }
-    run_eval(*pe, [this](const at::Tensor& obs) { return trainer.act(obs, /*deterministic=*/true); },
-             reseed);
+    const bool on_thread = static_cast<bool>(snap);
+    if (!on_thread)
+      snap = [this](const at::Tensor& obs) { return trainer.act(obs, /*deterministic=*/true); };
+    PendingEval* raw = pe.get();
     pending = std::move(pe);
-    finish_eval();
+    eval_task.run([this, raw, snap = std::move(snap), reseed] { run_eval(*raw, snap, reseed); },
+                  on_thread);
+    if (!on_thread) finish_eval();
   }
 
   // waits for the pending evaluation, records it and writes its progress row

@@ -81,13 +81,9 @@ std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
                                         const std::function<at::Tensor(const at::Tensor&)>& act,
                                         const ActionScaler& scaler, bool reseed);
 
-/// evaluates `episodes` greedy episodes of a trainer's policy on `pool`-like fresh envs; the
-/// returns are recorded in order of env index. With context_dim K > 0 (InfoGAIL) the policy acts
-/// on [s, one-hot(context)], context in [0, K).
-EvalResult evaluate_policy(const std::string& env_id, RlTrainer& trainer, int episodes,
-                           uint64_t seed, int threads, int64_t context = -1,
-                           int64_t context_dim = 0);
-/// the same for any greedy policy (normalised actions for [n, obs_dim (+ K)] observations)
+/// evaluates `episodes` greedy episodes of a policy (normalised actions for [n, obs_dim (+ K)]
+/// observations) on fresh envs seeded seed + i; the returns are recorded in order of env index.
+/// With context_dim K > 0 (InfoGAIL) the policy acts on [s, one-hot(context)], context in [0, K).
 EvalResult evaluate_greedy(const std::string& env_id,
                            const std::function<at::Tensor(const at::Tensor&)>& greedy,
                            int episodes, uint64_t seed, int threads, int64_t context = -1,
