@@ -1,5 +1,7 @@
 #include "nets/module_utils.h"
 
+#include <algorithm>
+
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Functions.h>
 #include <c10/core/GradMode.h>
@@ -133,20 +135,22 @@ bool fusable(const at::Tensor& t) {
 
 }  // namespace
 
-void adam_step(torch::optim::Adam& optim) {
+namespace {
+// adam_step's work; only != nullptr: just those parameters (states must exist, see adam_prepare)
+void adam_step_impl(torch::optim::Adam& optim, const std::vector<at::Tensor>* only) {
   c10::NoGradGuard no_grad;
   auto& states = optim.state();
   for (auto& group : optim.param_groups()) {
     auto& options = static_cast<torch::optim::AdamOptions&>(group.options());
-    if (options.amsgrad()) {
+    bool fused = !options.amsgrad();
+    for (const auto& p : group.params()) {
+      if (!fusable(p) || (p.grad().defined() && !fusable(p.grad()))) fused = false;
+    }
+    if (!fused) {
+      VILD_CHECK(only == nullptr, "nets::adam_step on a subset of the parameters needs float32 "
+                 "contiguous parameters and gradients and no amsgrad");
       optim.step();
       return;
-    }
-    for (const auto& p : group.params()) {
-      if (!fusable(p) || (p.grad().defined() && !fusable(p.grad()))) {
-        optim.step();
-        return;
-      }
     }
   }
   for (auto& group : optim.param_groups()) {
@@ -155,9 +159,15 @@ void adam_step(torch::optim::Adam& optim) {
     for (auto& p : group.params()) {
       const at::Tensor& grad = p.grad();
       if (!grad.defined()) continue;
+      if (only != nullptr &&
+          std::none_of(only->begin(), only->end(), [&](const at::Tensor& t) { return t.is_same(p); })) {
+        continue;
+      }
       const std::string key = c10::guts::to_string(p.unsafeGetTensorImpl());
       auto it = states.find(key);
       if (it == states.end()) {
+        VILD_CHECK(only == nullptr, "nets::adam_step on a subset: a parameter has no Adam state "
+                   "yet (call nets::adam_prepare first)");
         auto st = std::make_unique<torch::optim::AdamParamState>();
         st->step(0);
         st->exp_avg(at::zeros_like(p, at::MemoryFormat::Preserve));
@@ -182,6 +192,28 @@ void adam_step(torch::optim::Adam& optim) {
                           static_cast<float>(options.weight_decay())};
       adam_kernel(p.data_ptr<float>(), grad.data_ptr<float>(), m.data_ptr<float>(),
                   v.data_ptr<float>(), p.numel(), c);
+    }
+  }
+}
+}  // namespace
+
+void adam_step(torch::optim::Adam& optim) { adam_step_impl(optim, nullptr); }
+
+void adam_step(torch::optim::Adam& optim, const std::vector<at::Tensor>& params) {
+  adam_step_impl(optim, &params);
+}
+
+void adam_prepare(torch::optim::Adam& optim) {
+  auto& states = optim.state();
+  for (auto& group : optim.param_groups()) {
+    for (auto& p : group.params()) {
+      const std::string key = c10::guts::to_string(p.unsafeGetTensorImpl());
+      if (states.find(key) != states.end()) continue;
+      auto st = std::make_unique<torch::optim::AdamParamState>();
+      st->step(0);
+      st->exp_avg(at::zeros_like(p, at::MemoryFormat::Preserve));
+      st->exp_avg_sq(at::zeros_like(p, at::MemoryFormat::Preserve));
+      states.emplace(key, std::move(st));
     }
   }
 }

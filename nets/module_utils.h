@@ -51,5 +51,12 @@ void soft_update(torch::nn::Module& target, const torch::nn::Module& source, dou
 /// parameters that are not contiguous float32 CPU tensors. Agrees with optim.step() to float
 /// rounding (tests/nets/critics_test.cc).
 void adam_step(torch::optim::Adam& optim);
+/// the same for the given parameters of the optimizer only (the others untouched): what
+/// adam_step does to them, bit for bit. Safe to call concurrently on disjoint parameter sets
+/// once every state exists (adam_prepare).
+void adam_step(torch::optim::Adam& optim, const std::vector<at::Tensor>& params);
+/// creates the Adam state (step 0, zero moments) of every parameter that has none yet, as the
+/// first step would
+void adam_prepare(torch::optim::Adam& optim);
 
 }  // namespace vild::nets

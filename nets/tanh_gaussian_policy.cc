@@ -42,6 +42,11 @@ PolicySample TanhGaussianPolicyImpl::sample_full(const at::Tensor& obs, bool ant
   return squash(gaussian_->sample_full(obs, antithetic, std::move(gen)));
 }
 
+PolicySample TanhGaussianPolicyImpl::sample_full_from_noise(const at::Tensor& obs, bool antithetic,
+                                                            const at::Tensor& eps) {
+  return squash(gaussian_->sample_full_from_noise(obs, antithetic, eps));
+}
+
 at::Tensor TanhGaussianPolicyImpl::log_prob_raw(const at::Tensor& obs, const at::Tensor& raw) {
   GaussianParams p = gaussian_->forward(obs);
   return gaussian_log_prob(raw, p.mean, p.log_std) - tanh_log_det(raw);

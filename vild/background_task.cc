@@ -1,5 +1,7 @@
 #include "vild/background_task.h"
 
+#include <ATen/Parallel.h>
+
 #include <utility>
 
 namespace vild {
@@ -14,7 +16,10 @@ void BackgroundTask::run(std::function<void()> work, bool on_thread) {
     work();
     return;
   }
-  worker_ = std::thread([this, work = std::move(work)] {
+  // the new thread's torch ops use the caller's intra-op thread count (else OpenMP's default,
+  // all cores, and the evaluation would fight the training thread for them)
+  worker_ = std::thread([this, work = std::move(work), threads = at::get_num_threads()] {
+    at::set_num_threads(threads);
     try {
       work();
     } catch (...) {

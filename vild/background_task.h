@@ -18,7 +18,8 @@ class BackgroundTask {
   ~BackgroundTask();
 
   /// waits for the previous work (rethrowing its exception), then runs `work` on a new thread
-  /// (on_thread) or right here (its exception then propagates at once)
+  /// (on_thread; with the caller's torch intra-op thread count) or right here (its exception
+  /// then propagates at once)
   void run(std::function<void()> work, bool on_thread);
   /// waits for the work started last, if any; rethrows the exception it threw
   void wait();

@@ -10,6 +10,7 @@
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
 
+#include "nets/gemm.h"
 #include "nets/module_utils.h"
 #include "vild/error.h"
 
@@ -28,7 +29,7 @@ double value_step_analytic(const nets::MlpImpl& mlp, torch::optim::Optimizer& op
   at::Tensor h = x;
   for (const auto& l : layers) {
     inputs.push_back(h);
-    at::Tensor z = at::addmm(l->bias, h, l->weight.t());
+    at::Tensor z = nets::addmm(l->bias, h, l->weight.t());
     if (mlp.activation() == nets::Activation::kTanh) {
       h = nets::fast_tanh(z);
       dact.push_back(1.0 - h.square());
@@ -37,7 +38,7 @@ double value_step_analytic(const nets::MlpImpl& mlp, torch::optim::Optimizer& op
       dact.push_back((z > 0).to(z.scalar_type()));
     }
   }
-  at::Tensor diff = at::addmm(head->bias, h, head->weight.t()).squeeze(1) - target;
+  at::Tensor diff = nets::addmm(head->bias, h, head->weight.t()).squeeze(1) - target;
   const double loss = diff.square().mean().item<double>();
   // d mean(diff^2) / d v = 2 diff / B
   at::Tensor g = diff.mul(2.0 / static_cast<double>(x.size(0))).unsqueeze(1);
@@ -47,14 +48,14 @@ double value_step_analytic(const nets::MlpImpl& mlp, torch::optim::Optimizer& op
     if (!gr.defined()) gr = at::empty_like(param);
     return gr;
   };
-  at::mm_out(grad_of(head->weight), g.t(), h);
+  nets::gemm_out(grad_of(head->weight), g.t(), h);
   at::sum_out(grad_of(head->bias), g, {0});
-  at::Tensor gh = at::mm(g, head->weight);
+  at::Tensor gh = nets::mm(g, head->weight);
   for (size_t k = layers.size(); k-- > 0;) {
     at::Tensor gz = gh.mul_(dact[k]);
-    at::mm_out(grad_of(layers[k]->weight), gz.t(), inputs[k]);
+    nets::gemm_out(grad_of(layers[k]->weight), gz.t(), inputs[k]);
     at::sum_out(grad_of(layers[k]->bias), gz, {0});
-    if (k > 0) gh = at::mm(gz, layers[k]->weight);
+    if (k > 0) gh = nets::mm(gz, layers[k]->weight);
   }
   step_optimizer(optim);
   return loss;

@@ -9,9 +9,13 @@
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
 
+#include <chrono>
 #include <cmath>
 
 #include "algorithms/rl/rl_util.h"
+#include "nets/gaussian.h"
+#include "nets/gemm.h"
+#include "nets/mlp_pass.h"
 #include "nets/module_utils.h"
 #include "vild/error.h"
 
@@ -28,6 +32,7 @@ void SacConfig::validate() const {
              "sac.random_steps and sac.update_after must be >= 0, got ", random_steps, " and ",
              update_after);
   VILD_CHECK(!hidden.empty(), "sac.hidden must list at least one width (e.g. 100,100)");
+  VILD_CHECK(update_threads >= 1, "sac.update_threads must be >= 1, got ", update_threads);
 }
 
 // ---- pieces ----
@@ -64,6 +69,7 @@ at::Tensor sac_alpha_loss(const at::Tensor& log_alpha, const at::Tensor& log_pro
 Sac::Sac(int obs_dim, int act_dim, const SacConfig& config)
     : config_(config), gen_(at::make_generator<at::CPUGeneratorImpl>(config.seed)) {
   config_.validate();
+  pool_ = std::make_unique<TaskPool>(config_.update_threads);
   auto opts = nets::tanh_gaussian_options(obs_dim, act_dim)
                   .hidden(config_.hidden)
                   .activation(config_.activation);
@@ -119,13 +125,19 @@ Metrics Sac::update(ReplayBuffer& buffer, RewardFunction& reward) {
 
 Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
   const int64_t b = batch.size();
-  const int64_t k = config_.antithetic ? 2 : 1;
-  const at::Tensor& obs = batch.obs;
   const at::Tensor r = check_rewards(rewards, b, "Sac::update");
   // mask = 1 - done; the reference's done includes the time limit (spec §10.8)
   at::Tensor done =
       config_.bootstrap_truncated ? batch.terminated : at::max(batch.terminated, batch.truncated);
   const at::Tensor mask = 1.0 - done;
+  return config_.analytic_gradients ? update_analytic(batch, r, mask)
+                                    : update_autograd(batch, r, mask);
+}
+
+Metrics Sac::update_autograd(const TransitionBatch& batch, const at::Tensor& r,
+                             const at::Tensor& mask) {
+  const int64_t k = config_.antithetic ? 2 : 1;
+  const at::Tensor& obs = batch.obs;
   const double alpha = std::exp(log_alpha_.item<double>());
   auto rep = [k](const at::Tensor& t) { return k == 1 ? t : at::cat({t, t}, 0); };
 
@@ -167,6 +179,209 @@ Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& reward
           {"sac/alpha", std::exp(log_alpha_.item<double>())},
           {"sac/q1_mean", q.q1.mean().item<double>()},
           {"sac/entropy", -log_pi.mean().item<double>()}};
+}
+
+namespace {
+
+// d/d raw of log pi's tanh correction -sum log(1 - a^2 + 1e-8), a = tanh(raw)
+at::Tensor tanh_correction_grad(const at::Tensor& a) {
+  const at::Tensor one_minus = 1.0 - a.square();
+  return 2.0 * a * one_minus / (one_minus + nets::kTanhEps);
+}
+
+// GaussianPolicyImpl::sample_full_from_noise and TanhGaussianPolicy's squash (k = 2: antithetic
+// rows), keeping what the actor's backward pass needs
+struct SquashedSample {
+  nets::MlpPass trunk;
+  at::Tensor mean, log_std_pre, log_std, noise, action, log_prob;
+};
+
+SquashedSample squashed_sample(const nets::GaussianPolicyImpl& policy, const at::Tensor& obs,
+                               const at::Tensor& eps, int64_t k) {
+  SquashedSample s;
+  s.trunk = nets::mlp_forward_cached(*policy.trunk(), obs);
+  const at::Tensor& h = s.trunk.out;
+  s.mean = nets::fast_tanh(nets::addmm(policy.mean_head()->bias, h, policy.mean_head()->weight.t()));
+  s.log_std_pre = nets::addmm(policy.log_std_head()->bias, h, policy.log_std_head()->weight.t());
+  s.log_std = at::clamp(s.log_std_pre, nets::kLogStdMin, nets::kLogStdMax);
+  s.noise = at::exp(s.log_std) * eps;
+  const at::Tensor raw = k == 1 ? s.mean + s.noise : at::cat({s.mean + s.noise, s.mean - s.noise}, 0);
+  const at::Tensor lp = nets::gaussian_log_prob_from_noise(eps, s.log_std);
+  s.action = at::tanh(raw);
+  s.log_prob = (k == 1 ? lp : at::cat({lp, lp}, 0)) - nets::tanh_log_det(raw);
+  return s;
+}
+
+}  // namespace
+
+// The update of update_autograd with hand-written backward passes (nets/mlp_pass.h). Phases,
+// each a set of tasks for the pool: (1) the critic target || the critics' and the actor's forward
+// passes; (2) the two critics' backward passes and Adam steps; (3) the actor's backward pass in
+// two row halves (always two, summed in order) || the target critic's soft update.
+Metrics Sac::update_analytic(const TransitionBatch& batch, const at::Tensor& r,
+                             const at::Tensor& mask) {
+  c10::NoGradGuard no_grad;
+  using Clock = std::chrono::steady_clock;
+  auto ms_since = [](Clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+  };
+  const auto t_start = Clock::now();
+  const int64_t b = batch.size();
+  const int64_t k = config_.antithetic ? 2 : 1;
+  const int64_t rows = k * b;
+  const int64_t d_a = actor_->options().act_dim();
+  const at::Tensor obs = batch.obs.contiguous();
+  const double alpha = std::exp(log_alpha_.item<double>());
+  auto rep = [k](const at::Tensor& t) { return k == 1 ? t : at::cat({t, t}, 0); };
+  // the noise in update_autograd's order: the target actor's draw, then the actor's
+  const auto f32 = at::TensorOptions(at::kFloat);
+  const at::Tensor eps_next = at::randn({b, d_a}, gen_, f32);
+  const at::Tensor eps_pi = at::randn({b, d_a}, gen_, f32);
+
+  const nets::MlpImpl& q1_net = *critic_->q1_net();
+  const nets::MlpImpl& q2_net = *critic_->q2_net();
+  const nets::GaussianPolicyImpl& actor = *actor_->gaussian();
+
+  // ---- phase 1 ----
+  at::Tensor y;
+  nets::MlpPass q1_pass, q2_pass;
+  SquashedSample pi;
+  pool_->run({[&] {
+                c10::NoGradGuard ng;
+                const SquashedSample next =
+                    squashed_sample(*target_actor_->gaussian(), batch.next_obs, eps_next, k);
+                const at::Tensor qt1 = nets::mlp_forward_shared_cached(
+                    *target_critic_->q1_net(), batch.next_obs, next.action).out.squeeze(1);
+                const at::Tensor qt2 = nets::mlp_forward_shared_cached(
+                    *target_critic_->q2_net(), batch.next_obs, next.action).out.squeeze(1);
+                y = sac_critic_target(rep(r), rep(mask), qt1, qt2, next.log_prob, alpha,
+                                      config_.gamma);
+              },
+              [&] {
+                c10::NoGradGuard ng;
+                const at::Tensor x = at::cat({obs, batch.act}, -1);
+                q1_pass = nets::mlp_forward_cached(q1_net, x);
+                q2_pass = nets::mlp_forward_cached(q2_net, x);
+                pi = squashed_sample(actor, obs, eps_pi, k);
+              }});
+  const nets::MlpPass& trunk = pi.trunk;
+  const at::Tensor &mean = pi.mean, &log_std_pre = pi.log_std_pre, &log_std = pi.log_std;
+  const at::Tensor &noise = pi.noise, &action = pi.action, &log_pi = pi.log_prob;
+
+  const double phase1_ms = ms_since(t_start);
+  const auto t_phase2 = Clock::now();
+  // ---- phase 2: MSE(q_j, y) over k B rows (y viewed [k, B]); d/dq_j = 2 sum_c (q_j - y_c) / kB
+  const at::Tensor yk = y.view({k, b});
+  double losses[2] = {0.0, 0.0};
+  auto critic_backward = [&](int j) {
+    return [&, j] {
+      c10::NoGradGuard ng;
+      const nets::MlpImpl& net = j == 0 ? q1_net : q2_net;
+      const nets::MlpPass& pass = j == 0 ? q1_pass : q2_pass;
+      const at::Tensor diff = pass.out.view({1, b}) - yk;
+      losses[j] = diff.square().mean().item<double>();
+      const at::Tensor g = diff.sum(0).mul_(2.0 / static_cast<double>(rows)).unsqueeze(1);
+      std::vector<at::Tensor> grads;
+      for (const auto& p : net.parameters()) grads.push_back(p.mutable_grad());
+      nets::mlp_backward(net, pass, g, &grads, false);
+      auto params = net.parameters();
+      for (size_t i = 0; i < params.size(); ++i) params[i].mutable_grad() = grads[i];
+      // this net's share of the critic optimiser's step (the two shares are independent)
+      nets::adam_step(*critic_optim_, params);
+    };
+  };
+  nets::adam_prepare(*critic_optim_);  // the two tasks below only look their states up
+  pool_->run({critic_backward(0), critic_backward(1)});
+  const double critic_loss = losses[0] + losses[1];
+  const double phase2_ms = ms_since(t_phase2);
+  const auto t_phase3 = Clock::now();
+
+  // ---- phase 3: the actor loss -mean(q1(s, a) - alpha log pi) + penalty, two halves of the B
+  // states (each with its k antithetic rows)
+  const double penalty = config_.mean_log_std_penalty;
+  const double inv_rows = 1.0 / static_cast<double>(rows);
+  const double inv_elems = 1.0 / static_cast<double>(b * d_a);
+  std::vector<at::Tensor> half_grads[2];
+  double q1_sums[2] = {0.0, 0.0};
+  auto actor_half = [&](int half) {
+    return [&, half] {
+      c10::NoGradGuard ng;
+      const int64_t begin = b * half / 2, len = b * (half + 1) / 2 - begin;
+      std::vector<at::Tensor> a_parts;
+      for (int64_t c = 0; c < k; ++c) a_parts.push_back(action.narrow(0, c * b + begin, len));
+      const at::Tensor a_half = k == 1 ? a_parts[0] : at::cat(a_parts, 0);  // [k len, d_a]
+      nets::MlpPass qp = nets::mlp_forward_shared_cached(q1_net, obs.narrow(0, begin, len), a_half);
+      q1_sums[half] = qp.out.sum().item<double>();
+      const at::Tensor g_a =
+          nets::mlp_backward(q1_net, qp, at::full({k * len, 1}, -inv_rows, f32), nullptr, true);
+      // raw = mean +- sigma eps, a = tanh(raw); log pi = log N(eps; log sigma) - tanh correction
+      const at::Tensor sig_eps = noise.narrow(0, begin, len);
+      at::Tensor g_mean = at::zeros({len, d_a}, f32), g_ls = at::zeros({len, d_a}, f32);
+      for (int64_t c = 0; c < k; ++c) {
+        const at::Tensor a_c = a_parts[c];
+        const at::Tensor g_raw = g_a.narrow(0, c * len, len) * (1.0 - a_c.square()) +
+                                 tanh_correction_grad(a_c) * (alpha * inv_rows);
+        g_mean.add_(g_raw);
+        g_ls.addcmul_(g_raw, sig_eps, c == 0 ? 1.0 : -1.0);
+      }
+      const at::Tensor mean_h = mean.narrow(0, begin, len);
+      const at::Tensor ls_h = log_std.narrow(0, begin, len);
+      // log N(eps; log sigma) has d/dlog sigma = -1 in each of the k copies; the penalty terms
+      g_ls.add_(-static_cast<double>(k) * alpha * inv_rows).add_(ls_h, 2.0 * penalty * inv_elems);
+      g_mean.add_(mean_h, 2.0 * penalty * inv_elems);
+      const at::Tensor ls_pre = log_std_pre.narrow(0, begin, len);
+      const at::Tensor g_ls_pre =
+          g_ls.mul_(((ls_pre >= nets::kLogStdMin) & (ls_pre <= nets::kLogStdMax)).to(at::kFloat));
+      const at::Tensor g_mean_pre = g_mean.mul_(1.0 - mean_h.square());
+      // heads, then the trunk; gradients in the actor's parameter order: trunk, mean head,
+      // log-std head
+      const at::Tensor h = trunk.out.narrow(0, begin, len);
+      std::vector<at::Tensor>& grads = half_grads[half];
+      const at::Tensor g_h = nets::mm(g_mean_pre, actor.mean_head()->weight);
+      nets::gemm_out(g_h, g_ls_pre, actor.log_std_head()->weight, /*accumulate=*/true);
+      nets::mlp_backward(*actor.trunk(), trunk, g_h, &grads, false, begin, len);
+      grads.push_back(nets::mm(g_mean_pre.t(), h));
+      grads.push_back(g_mean_pre.sum(0));
+      grads.push_back(nets::mm(g_ls_pre.t(), h));
+      grads.push_back(g_ls_pre.sum(0));
+    };
+  };
+  pool_->run({actor_half(0), actor_half(1),
+              [&] { nets::soft_update(*target_critic_, *critic_, config_.tau); }});
+  VILD_CHECK(half_grads[0].size() == actor_params_.size(),
+             "Sac::update_analytic: the actor has ", actor_params_.size(),
+             " parameters but its backward pass produced ", half_grads[0].size(),
+             " gradients (the policy must be a state-dependent-std TanhGaussianPolicy)");
+  for (size_t i = 0; i < actor_params_.size(); ++i) {
+    actor_params_[i].mutable_grad() = half_grads[0][i].add_(half_grads[1][i]);
+  }
+  step_optimizer(*actor_optim_);
+  nets::soft_update(*target_actor_, *actor_, config_.tau);
+  const double phase3_ms = ms_since(t_phase3);
+  const double log_pi_mean = log_pi.mean().item<double>();
+  const double actor_loss =
+      -(q1_sums[0] + q1_sums[1]) * inv_rows + alpha * log_pi_mean +
+      penalty * (mean.square().mean().item<double>() + log_std.square().mean().item<double>());
+
+  // temperature: d/dlog alpha of -mean(log alpha (log pi + target)) = -mean(log pi + target)
+  double alpha_loss_value = 0.0;
+  if (config_.learn_alpha) {
+    const double bracket = log_pi_mean + target_entropy_;
+    alpha_loss_value = -log_alpha_.item<double>() * bracket;
+    log_alpha_.mutable_grad() = at::full({1}, -bracket, f32);
+    step_optimizer(*alpha_optim_);
+  }
+  ++updates_;
+  return {{"loss/critic", critic_loss},
+          {"loss/actor", actor_loss},
+          {"loss/alpha", alpha_loss_value},
+          {"sac/alpha", std::exp(log_alpha_.item<double>())},
+          {"sac/q1_mean", q1_pass.out.mean().item<double>()},
+          {"sac/entropy", -log_pi_mean},
+          {"time/forward_ms", phase1_ms},
+          {"time/critic_ms", phase2_ms},
+          {"time/actor_ms", phase3_ms},
+          {"time/update_ms", ms_since(t_start)}};
 }
 
 void Sac::save(torch::serialize::OutputArchive& archive) const {

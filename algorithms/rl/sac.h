@@ -15,6 +15,7 @@
 #include "nets/tanh_gaussian_policy.h"
 #include "nets/twin_q.h"
 #include "vild/rl_trainer.h"
+#include "vild/task_pool.h"
 
 namespace torch::optim {
 class Adam;
@@ -43,6 +44,14 @@ struct SacConfig {
   // updates every step once total_step >= update_after
   int64_t random_steps = 10000;
   int64_t update_after = 1000;
+  /// true: the critic and actor gradients come from hand-written backward passes over cached
+  /// activations (nets/mlp_pass.h; same maths as autograd up to float rounding, several times
+  /// fewer ops); false: autograd
+  bool analytic_gradients = true;
+  /// threads of one update, the caller's included: the target, the critics' forward passes and
+  /// the actor's run as parallel tasks, then the two critics' backward passes, then the actor's
+  /// two row halves (analytic_gradients only; the results do not depend on it)
+  int update_threads = 1;
   uint64_t seed = 1;
   void validate() const;
 };
@@ -103,6 +112,9 @@ class Sac final : public RlTrainer {
   at::Generator& generator() { return gen_; }
 
  private:
+  Metrics update_autograd(const TransitionBatch& batch, const at::Tensor& r, const at::Tensor& mask);
+  Metrics update_analytic(const TransitionBatch& batch, const at::Tensor& r, const at::Tensor& mask);
+
   SacConfig config_;
   nets::TanhGaussianPolicy actor_{nullptr}, target_actor_{nullptr};
   nets::TanhGaussianPolicy snapshot_{nullptr};  // greedy_snapshot()'s copy, built on first use
@@ -113,6 +125,7 @@ class Sac final : public RlTrainer {
   std::vector<at::Tensor> actor_params_;
   at::Generator gen_;
   int64_t updates_ = 0;
+  std::unique_ptr<TaskPool> pool_;  // config_.update_threads
 };
 
 }  // namespace vild::algo

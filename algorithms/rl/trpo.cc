@@ -9,12 +9,14 @@
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <memory>
 
 #include "algorithms/rl/rl_util.h"
 #include "nets/gaussian.h"
+#include "nets/gemm.h"
 #include "nets/module_utils.h"
 #include "vild/error.h"
 
@@ -32,6 +34,7 @@ void TrpoConfig::validate() const {
   VILD_CHECK(max_backtracks >= 1, "trpo.max_backtracks must be >= 1, got ", max_backtracks);
   VILD_CHECK(batch_size >= 1, "trpo.batch_size must be >= 1, got ", batch_size);
   VILD_CHECK(fisher_stride >= 1, "trpo.fisher_stride must be >= 1, got ", fisher_stride);
+  VILD_CHECK(update_threads >= 1, "trpo.update_threads must be >= 1, got ", update_threads);
   VILD_CHECK(!hidden.empty(), "trpo.hidden must list at least one width (e.g. 100,100)");
 }
 
@@ -109,7 +112,7 @@ GaussianFisher::GaussianFisher(nets::GaussianPolicyImpl& policy, const at::Tenso
     for (const auto& layer : policy.hidden_layers()) {
       h_.push_back(h);
       w_.push_back(layer->weight);
-      at::Tensor z = at::addmm(layer->bias, h, layer->weight.t());
+      at::Tensor z = nets::addmm(layer->bias, h, layer->weight.t());
       if (policy.activation() == nets::Activation::kTanh) {
         h = nets::fast_tanh(z);
         dact_.push_back(1.0 - h.square());
@@ -120,7 +123,7 @@ GaussianFisher::GaussianFisher(nets::GaussianPolicyImpl& policy, const at::Tenso
     }
     h_.push_back(h);
     w_out_ = policy.mean_head()->weight;
-    mean_ = nets::fast_tanh(at::addmm(policy.mean_head()->bias, h, w_out_.t()));
+    mean_ = nets::fast_tanh(nets::addmm(policy.mean_head()->bias, h, w_out_.t()));
     dmu_ = 1.0 - mean_.square();
     m_ = at::exp(-2.0 * at::clamp(policy.log_std_parameter(), nets::kLogStdMin, nets::kLogStdMax));
     return;
@@ -144,6 +147,21 @@ GaussianFisher::GaussianFisher(nets::GaussianPolicyImpl& policy, const at::Tenso
 
 at::Tensor GaussianFisher::jvp_mean(const at::Tensor& v) const {
   VILD_CHECK(mode_ == Mode::kAnalytic, "GaussianFisher::jvp_mean needs Mode::kAnalytic");
+  return jvp_rows(v, 0, n_);
+}
+
+at::Tensor GaussianFisher::vjp_mean(const at::Tensor& g_mean) const {
+  VILD_CHECK(mode_ == Mode::kAnalytic, "GaussianFisher::vjp_mean needs Mode::kAnalytic");
+  return vjp_rows(g_mean, 0, n_);
+}
+
+void GaussianFisher::set_row_chunks(int chunks, TaskPool* pool) {
+  VILD_CHECK(chunks >= 1, "GaussianFisher::set_row_chunks: chunks must be >= 1, got ", chunks);
+  chunks_ = chunks;
+  pool_ = pool;
+}
+
+at::Tensor GaussianFisher::jvp_rows(const at::Tensor& v, int64_t begin, int64_t len) const {
   c10::NoGradGuard no_grad;
   const size_t layers = w_.size();
   // forward mode, layer by layer: dz_k = dh_{k-1} W_k^T + h_{k-1} dW_k^T + db_k
@@ -155,15 +173,14 @@ at::Tensor GaussianFisher::jvp_mean(const at::Tensor& v) const {
     off += w.numel();
     at::Tensor db = v.narrow(0, off, w.size(0));
     off += w.size(0);
-    at::Tensor dz = at::addmm(db, h_[k], dw.t());
-    if (dh.defined()) dz.addmm_(dh, w.t());
-    dh = k < layers ? dz.mul_(dact_[k]) : dz.mul_(dmu_);
+    at::Tensor dz = nets::addmm(db, h_[k].narrow(0, begin, len), dw.t());
+    if (dh.defined()) nets::gemm_out(dz, dh, w.t(), /*accumulate=*/true);
+    dh = dz.mul_(k < layers ? dact_[k].narrow(0, begin, len) : dmu_.narrow(0, begin, len));
   }
   return dh;
 }
 
-at::Tensor GaussianFisher::vjp_mean(const at::Tensor& g_mean) const {
-  VILD_CHECK(mode_ == Mode::kAnalytic, "GaussianFisher::vjp_mean needs Mode::kAnalytic");
+at::Tensor GaussianFisher::vjp_rows(const at::Tensor& g_mean, int64_t begin, int64_t len) const {
   c10::NoGradGuard no_grad;
   const size_t layers = w_.size();
   at::Tensor out = at::empty({num_params_}, g_mean.options());
@@ -177,22 +194,41 @@ at::Tensor GaussianFisher::vjp_mean(const at::Tensor& g_mean) const {
     off += w.numel() + w.size(0);
   }
   // backpropagation through the cached activations
-  at::Tensor g = g_mean * dmu_;
+  at::Tensor g = g_mean * dmu_.narrow(0, begin, len);
   for (size_t k = layers + 1; k-- > 0;) {
     const at::Tensor& w = k < layers ? w_[k] : w_out_;
-    if (k < layers) g.mul_(dact_[k]);
+    if (k < layers) g.mul_(dact_[k].narrow(0, begin, len));
     at::Tensor gw = out.narrow(0, offsets[k], w.numel()).view(w.sizes());
     at::Tensor gb = out.narrow(0, offsets[k] + w.numel(), w.size(0));
-    at::mm_out(gw, g.t(), h_[k]);
+    nets::gemm_out(gw, g.t(), h_[k].narrow(0, begin, len));
     at::sum_out(gb, g, {0});
-    if (k > 0) g = at::mm(g, w);
+    if (k > 0) g = nets::mm(g, w);
   }
   return out;
 }
 
 at::Tensor GaussianFisher::jtmjv_analytic(const at::Tensor& v) const {
-  // u = M J v / N, then J^T u
-  return vjp_mean(jvp_mean(v).mul_(m_).div_(static_cast<double>(n_)));
+  // u = M J v / N, then J^T u, over row blocks
+  const double n = static_cast<double>(n_);
+  auto block = [&](int64_t begin, int64_t len) {
+    return vjp_rows(jvp_rows(v, begin, len).mul_(m_).div_(n), begin, len);
+  };
+  const int64_t chunks = std::min<int64_t>(chunks_, n_);
+  if (chunks <= 1) return block(0, n_);
+  std::vector<at::Tensor> parts(chunks);
+  std::vector<std::function<void()>> fns;
+  fns.reserve(chunks);
+  for (int64_t c = 0; c < chunks; ++c) {
+    const int64_t begin = n_ * c / chunks, end = n_ * (c + 1) / chunks;
+    fns.emplace_back([&, c, begin, end] { parts[c] = block(begin, end - begin); });
+  }
+  if (pool_ != nullptr) {
+    pool_->run(fns);
+  } else {
+    for (auto& f : fns) f();
+  }
+  for (int64_t c = 1; c < chunks; ++c) parts[0].add_(parts[c]);
+  return parts[0];
 }
 
 at::Tensor GaussianFisher::jtmjv_autograd(const at::Tensor& v) const {
@@ -250,6 +286,9 @@ at::Tensor gaussian_kl(const at::Tensor& old_mean, const at::Tensor& old_log_std
 // ---- the trainer ----
 
 namespace {
+// the Fisher products' row blocks: always two, so one and two update threads compute the same sums
+constexpr int kFisherChunks = 2;
+
 const TrpoConfig& validated(const TrpoConfig& c) {
   c.validate();
   return c;
@@ -260,7 +299,8 @@ const TrpoConfig& validated(const TrpoConfig& c) {
 Trpo::Trpo(int obs_dim, int act_dim, const TrpoConfig& config)
     : GaussianOnPolicyTrainer(obs_dim, act_dim, validated(config).hidden, config.activation,
                               config.log_std_init, config.value_lr, config.seed),
-      config_(config) {}
+      config_(config),
+      pool_(std::make_unique<TaskPool>(config.update_threads)) {}
 
 Trpo::~Trpo() = default;
 
@@ -279,19 +319,35 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
                                        config_.gamma, config_.lambda, config_.bootstrap_truncated);
 
   const double gae_ms = ms_since(t_start);
-  const auto t_value = Clock::now();
-  // (b) value regression first: epochs of shuffled minibatches (spec §3.2)
-  const double value_loss =
-      fit_value(*value_, *value_optim_, obs, gae.returns, config_.value_epochs,
-                config_.value_minibatch, gen_, config_.analytic_gradients);
+  // (b) value regression first: epochs of shuffled minibatches (spec §3.2). It reads the value
+  // net and the returns of (a) only and (c) never touches the value net, so with update threads
+  // it runs beside (c); on one thread it runs at the wait below (same results either way).
+  double value_loss = 0.0, value_ms = 0.0;
+  TaskPool::Handle value_task = pool_->submit([&] {
+    const auto t_value = Clock::now();
+    value_loss = fit_value(*value_, *value_optim_, obs, gae.returns, config_.value_epochs,
+                           config_.value_minibatch, gen_, config_.analytic_gradients);
+    value_ms = ms_since(t_value);
+  });
+  // the task reads this frame: wait for it however this function is left
+  struct WaitOnExit {
+    TaskPool& pool;
+    const TaskPool::Handle& task;
+    ~WaitOnExit() {
+      try {
+        pool.wait(task);
+      } catch (...) {  // rethrown by the explicit wait on the normal path
+      }
+    }
+  } wait_on_exit{*pool_, value_task};
 
-  const double value_ms = ms_since(t_value);
   const auto t_policy = Clock::now();
   // (c) policy step with the advantages from (a)
   const at::Tensor adv = gae.advantages;
   const auto mode = config_.analytic_gradients ? GaussianFisher::Mode::kAnalytic
                                                : GaussianFisher::Mode::kAutograd;
   GaussianFisher fisher(*policy_, obs, config_.damping, config_.fisher_damping_bug, mode);
+  if (mode == GaussianFisher::Mode::kAnalytic) fisher.set_row_chunks(kFisherChunks, pool_.get());
   nets::GaussianParams old;
   at::Tensor old_lp, loss_grad;
   double loss0 = 0.0;
@@ -337,6 +393,9 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
     sub_fisher =
         std::make_unique<GaussianFisher>(*policy_, obs.slice(0, 0, n, config_.fisher_stride),
                                          config_.damping, config_.fisher_damping_bug, mode, n);
+    if (mode == GaussianFisher::Mode::kAnalytic) {
+      sub_fisher->set_row_chunks(kFisherChunks, pool_.get());
+    }
   }
   const GaussianFisher& fvp = sub_fisher ? *sub_fisher : fisher;
   const at::Tensor neg_grad = -loss_grad;
@@ -378,6 +437,7 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
   nets::set_flat_parameters(*policy_, ls.params);
   ++updates_;
   const double ls_ms = ms_since(t_ls);
+  pool_->wait(value_task);
 
   double kl = 0.0, entropy = 0.0;
   {

@@ -19,6 +19,7 @@
 #include "nets/value_net.h"
 #include "algorithms/rl/gaussian_on_policy.h"
 #include "vild/rl_trainer.h"
+#include "vild/task_pool.h"
 
 namespace torch::optim {
 class Adam;
@@ -59,6 +60,10 @@ struct TrpoConfig {
   /// the same quantity up to float rounding, one Fisher product fewer per update); false: the
   /// reference's extra product F x
   bool shs_from_cg = true;
+  /// threads of one update, the caller's included: the value regression runs beside the policy
+  /// step, and each Fisher product's two row halves run in parallel. The results do not depend
+  /// on it (the halves are always summed in the same order).
+  int update_threads = 1;
   int64_t batch_size = 1000;  // big_batch_size: minimum rows per update
   uint64_t seed = 1;
   /// throws vild::Error naming the first invalid field
@@ -111,6 +116,10 @@ class GaussianFisher {
                  bool damping_bug, Mode mode = Mode::kAnalytic, int64_t bug_rows = -1);
   at::Tensor operator()(const at::Tensor& v) const;
   int64_t num_params() const { return num_params_; }
+  /// analytic mode: J^T M J v summed over `chunks` contiguous row blocks (fixed order, so the
+  /// result does not depend on `pool`), the blocks run as tasks of `pool` when given (TRPO's
+  /// update threads). Default: one block, inline.
+  void set_row_chunks(int chunks, TaskPool* pool = nullptr);
 
   // analytic mode only: products with the Jacobian J of the [N, d_a] mean
   /// J v as [N, d_a] for a flat parameter vector v
@@ -123,8 +132,13 @@ class GaussianFisher {
  private:
   at::Tensor jtmjv_analytic(const at::Tensor& v) const;
   at::Tensor jtmjv_autograd(const at::Tensor& v) const;
+  // J v on rows [begin, begin + len) -> [len, d_a]; J^T g for g of those rows -> flat vector
+  at::Tensor jvp_rows(const at::Tensor& v, int64_t begin, int64_t len) const;
+  at::Tensor vjp_rows(const at::Tensor& g_mean, int64_t begin, int64_t len) const;
 
   Mode mode_;
+  int chunks_ = 1;
+  TaskPool* pool_ = nullptr;
   int64_t n_, act_dim_, num_params_, bug_rows_;
   double damping_;
   bool bug_;
@@ -170,6 +184,7 @@ class Trpo final : public GaussianOnPolicyTrainer {
 
  private:
   TrpoConfig config_;
+  std::unique_ptr<TaskPool> pool_;  // config_.update_threads
 };
 
 }  // namespace vild::algo

@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -217,6 +218,26 @@ TEST_F(RlTest, FisherVectorProductMatchesExplicitFisher) {
   }
 }
 
+TEST_F(RlTest, FisherRowBlocksSumToTheWholeBatchProduct) {
+  nets::GaussianPolicy p(nets::GaussianPolicyOptions(3, 2).hidden({8, 6}).log_std_init(-0.2));
+  const at::Tensor obs = at::randn({37, 3});
+  const at::Tensor v = at::randn({nets::num_parameters(*p)});
+  GaussianFisher whole(*p, obs, 0.1, true);
+  const at::Tensor fv = whole(v);
+  TaskPool two(2);
+  for (int chunks : {2, 3, 37, 50}) {
+    GaussianFisher inline_blocks(*p, obs, 0.1, true), pooled(*p, obs, 0.1, true);
+    inline_blocks.set_row_chunks(chunks);
+    pooled.set_row_chunks(chunks, &two);
+    const at::Tensor a = inline_blocks(v), b = pooled(v);
+    EXPECT_TRUE(at::allclose(a, fv, 1e-5, 1e-6))
+        << chunks << " blocks: max difference " << (a - fv).abs().max().item<double>() << " of "
+        << fv.abs().max().item<double>() << "; pooled " << (b - fv).abs().max().item<double>();
+    EXPECT_TRUE(at::equal(a, b)) << "the pool changed the sum of " << chunks << " blocks";
+  }
+  EXPECT_THROW(whole.set_row_chunks(0), vild::Error);
+}
+
 TEST_F(RlTest, TrpoSurrogateAndKl) {
   const at::Tensor lp = vec({0.1f, -0.2f}), old = vec({0.0f, 0.0f}), adv = vec({1.0f, -2.0f});
   const double expect = -((std::exp(0.1) - 2 * std::exp(-0.2)) / 2 + 1e-4 * 3.0);
@@ -338,6 +359,28 @@ TEST_F(RlTest, TrpoAnalyticAndAutogradPathsAgree) {
               1e-6 * std::abs(metric(mb, "loss/value")));
   EXPECT_TRUE(at::allclose(nets::flat_parameters(*a.value()), nets::flat_parameters(*b.value()),
                            1e-4, 1e-6));
+}
+
+TEST_F(RlTest, TrpoUpdateThreadsDoNotChangeTheUpdate) {
+  TrpoConfig cfg;
+  cfg.hidden = {16, 16};
+  Trpo one(4, 2, cfg);
+  cfg.update_threads = 2;
+  Trpo two(4, 2, cfg);
+  nets::hard_update(*two.policy(), *one.policy());
+  nets::hard_update(*two.value(), *one.value());
+  Trpo source(4, 2, cfg);  // acting draws from the trainer's stream: keep it out of one and two
+  auto d = make_on_policy_data(source, 150, 4);
+  for (int u = 0; u < 3; ++u) {
+    Metrics m1 = one.update_batch(d.batch, d.rewards);
+    Metrics m2 = two.update_batch(d.batch, d.rewards);
+    EXPECT_EQ(metric(m1, "loss/value"), metric(m2, "loss/value"));
+    EXPECT_EQ(metric(m1, "trpo/kl"), metric(m2, "trpo/kl"));
+  }
+  EXPECT_TRUE(at::equal(nets::flat_parameters(*one.policy()), nets::flat_parameters(*two.policy())));
+  EXPECT_TRUE(at::equal(nets::flat_parameters(*one.value()), nets::flat_parameters(*two.value())));
+  cfg.update_threads = 0;
+  EXPECT_THROW(cfg.validate(), vild::Error);
 }
 
 TEST_F(RlTest, TrpoSaveLoadGivesIdenticalOutputsAndUpdates) {
@@ -517,6 +560,55 @@ TEST_F(RlTest, SacUpdateMovesTargetsByTau) {
   EXPECT_FALSE(sac.on_policy());
 }
 
+// the hand-written backward passes give autograd's update (up to float rounding), and the
+// update threads change nothing at all; with and without antithetic rows, uneven halves
+TEST_F(RlTest, SacAnalyticUpdateMatchesAutogradAndIgnoresThreads) {
+  for (bool antithetic : {true, false}) {
+    SacConfig cfg;
+    cfg.hidden = {32, 24};
+    cfg.antithetic = antithetic;
+    cfg.mean_log_std_penalty = 0.05;  // large enough for its gradient to matter here
+    cfg.analytic_gradients = false;
+    Sac reference(6, 3, cfg);
+    cfg.analytic_gradients = true;
+    Sac one(6, 3, cfg);
+    cfg.update_threads = 2;
+    Sac two(6, 3, cfg);
+    for (Sac* s : {&one, &two}) {
+      nets::hard_update(*s->policy(), *reference.policy());
+      nets::hard_update(*s->target_policy(), *reference.target_policy());
+      nets::hard_update(*s->critic(), *reference.critic());
+      nets::hard_update(*s->target_critic(), *reference.target_critic());
+    }
+    ReplayBuffer buf = make_buffer(6, 3, 500);
+    for (int u = 0; u < 3; ++u) {
+      TransitionBatch batch = buf.sample(65);  // odd: the actor's halves are 32 and 33 states
+      Metrics mr = reference.update_batch(batch, batch.reward);
+      Metrics m1 = one.update_batch(batch, batch.reward);
+      Metrics m2 = two.update_batch(batch, batch.reward);
+      for (const auto& kv : mr) {
+        EXPECT_NEAR(metric(m1, kv.first), kv.second, 1e-4 * (1 + std::abs(kv.second)))
+            << kv.first << " update " << u << " antithetic " << antithetic;
+        EXPECT_EQ(metric(m1, kv.first), metric(m2, kv.first)) << kv.first;
+      }
+    }
+    auto params = [](Sac& s) {
+      return at::cat({nets::flat_parameters(*s.policy()), nets::flat_parameters(*s.critic()),
+                      nets::flat_parameters(*s.target_policy()),
+                      nets::flat_parameters(*s.target_critic()), s.log_alpha().detach()});
+    };
+    EXPECT_TRUE(at::allclose(params(one), params(reference), 1e-4, 1e-5))
+        << "max difference " << (params(one) - params(reference)).abs().max().item<double>();
+    EXPECT_TRUE(at::equal(params(one), params(two)));
+    // the same random stream was used: the next action draws agree
+    const at::Tensor o = at::randn({4, 6});
+    EXPECT_TRUE(at::allclose(one.act(o, false), reference.act(o, false), 1e-4, 1e-5));
+  }
+  SacConfig bad;
+  bad.update_threads = 0;
+  EXPECT_THROW(bad.validate(), vild::Error);
+}
+
 TEST_F(RlTest, SacSaveLoadGivesIdenticalOutputsAndUpdates) {
   SacConfig cfg;
   cfg.hidden = {16, 16};
@@ -539,6 +631,11 @@ TEST_F(RlTest, SacSaveLoadGivesIdenticalOutputsAndUpdates) {
   Metrics ma = a.update(buf, r);
   buf.set_rng_state(st);
   Metrics mb = b.update(buf, r);
+  for (auto* m : {&ma, &mb}) {  // wall times differ
+    m->erase(std::remove_if(m->begin(), m->end(),
+                            [](const auto& kv) { return kv.first.rfind("time/", 0) == 0; }),
+             m->end());
+  }
   EXPECT_EQ(ma, mb);
   EXPECT_TRUE(at::equal(nets::flat_parameters(*a.policy()), nets::flat_parameters(*b.policy())));
   EXPECT_TRUE(at::equal(nets::flat_parameters(*a.critic()), nets::flat_parameters(*b.critic())));

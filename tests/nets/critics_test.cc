@@ -98,6 +98,28 @@ TEST_F(CriticsTest, HardAndSoftUpdates) {
   EXPECT_THROW(hard_update(*a, *c), vild::Error);
 }
 
+// adam_step on parameter subsets (SAC steps its two critics on two threads) = one adam_step
+TEST_F(CriticsTest, AdamStepOnSubsetsEqualsTheWholeStep) {
+  TwinQ a(5, 2, std::vector<int64_t>{13, 7}), b(5, 2, std::vector<int64_t>{13, 7});
+  hard_update(*b, *a);
+  torch::optim::Adam oa(a->parameters(), torch::optim::AdamOptions(1e-2));
+  torch::optim::Adam ob(b->parameters(), torch::optim::AdamOptions(1e-2));
+  for (int step = 0; step < 5; ++step) {
+    at::Tensor s = at::randn({9, 5}), act = at::randn({9, 2});
+    for (auto* o : {&oa, &ob}) o->zero_grad();
+    (a->forward(s, act).q1.square().mean() + a->forward(s, act).q2.mean()).backward();
+    (b->forward(s, act).q1.square().mean() + b->forward(s, act).q2.mean()).backward();
+    adam_step(oa);
+    if (step == 0) {
+      EXPECT_THROW(adam_step(ob, b->q1_net()->parameters()), vild::Error);  // no state yet
+    }
+    adam_prepare(ob);
+    adam_step(ob, b->q2_net()->parameters());
+    adam_step(ob, b->q1_net()->parameters());
+    EXPECT_TRUE(at::equal(flat_parameters(*a), flat_parameters(*b))) << "step " << step;
+  }
+}
+
 // the fused Adam step against torch::optim::Adam::step on identical nets and gradients
 TEST_F(CriticsTest, FusedAdamStepMatchesTorchAdam) {
   for (double wd : {0.0, 1e-2}) {

@@ -12,6 +12,7 @@
 #include <ctime>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "algorithms/rl/ppo.h"
@@ -31,6 +32,17 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0) {
   char buf[160];
   std::snprintf(buf, sizeof(buf), f, a, b, c);
   return buf;
+}
+
+// the "time/<phase>_ms" metrics of an update, but the total
+void print_phases(std::ostream& os, const Metrics& last) {
+  os << "      last update's phases (wall ms):";
+  for (const auto& kv : last) {
+    if (kv.first.rfind("time/", 0) == 0 && kv.first != "time/update_ms") {
+      os << " " << kv.first.substr(5, kv.first.size() - 8) << fmt(" %.2f", kv.second);
+    }
+  }
+  os << "\n";
 }
 
 // a batch of whole episodes in time order, actions from the trainer's policy
@@ -63,27 +75,26 @@ void bench_rl_updates(std::ostream& os) {
             gflops);
 
   // TRPO: 1000 rows of HalfCheetah size (17 / 6); reference settings, then the subsampled Fisher
-  for (int stride : {1, 5}) {
+  // update_threads 2: the caller plus one worker (results identical, see TrpoConfig)
+  const std::vector<std::pair<int, int>> trpo_cases = {{1, 1}, {1, 2}, {5, 1}};
+  for (const auto& [stride, threads] : trpo_cases) {
     algo::TrpoConfig cfg;
     cfg.fisher_stride = stride;
+    cfg.update_threads = threads;
     algo::Trpo trpo(17, 6, cfg);
     TransitionBatch b = on_policy_batch(trpo, 1000, 17);
     Metrics last;
     Timing t = time_it([&] { last = trpo.update_batch(b, b.reward); }, 2, 15);
     os << fmt("  trpo update   1000 x 17/6      %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
               t.cpu_ms)
-       << (stride == 1 ? "  (reference full-batch Fisher; target <= 15 ms)\n"
-                       : "  (fisher_stride 5)\n");
-    os << "      last update's phases (wall ms):";
-    for (const auto& kv : last) {
-      if (kv.first.rfind("time/", 0) == 0 && kv.first != "time/update_ms") {
-        os << " " << kv.first.substr(5, kv.first.size() - 8) << fmt(" %.2f", kv.second);
-      }
-    }
-    os << "\n";
+       << (stride == 1 ? (threads == 1 ? "  (reference full-batch Fisher, 1 update thread; target <= 15 ms)\n"
+                                       : "  (the same, 2 update threads)\n")
+                       : "  (fisher_stride 5, 1 update thread)\n");
+    print_phases(os, last);
     const double macs = bench::trpo_update_macs({17, 100, 100, 6}, {17, 100, 100, 1}, 1000,
                                                 cfg.value_epochs, cfg.cg_iters, stride);
-    os << fmt("      matmul floor: %.0f MFLOP = %.2f ms\n", 2 * macs / 1e6, floor_ms(macs, gflops));
+    os << fmt("      matmul floor: %.0f MFLOP = %.2f ms on one thread\n", 2 * macs / 1e6,
+              floor_ms(macs, gflops));
   }
   // PPO: the same batch; 80 full-batch epochs unless the KL stop triggers (fixed 80 here)
   {
@@ -96,9 +107,9 @@ void bench_rl_updates(std::ostream& os) {
               t.cpu_ms)
        << fmt("  (all 80 epochs, %.3f ms/epoch)\n", t.median_ms / 80);
   }
-  // SAC: batch 256 of Humanoid size (376 / 17) from a replay buffer
+  // SAC: batch 256 of Humanoid size (376 / 17) from a replay buffer; autograd, then the
+  // analytic passes on one and two update threads
   {
-    algo::Sac sac(376, 17);
     const int64_t n = 5000;
     ReplayBuffer buf(n, 376, 17);
     at::Tensor obs = at::randn({n, 376}), next = at::randn({n, 376});
@@ -107,12 +118,24 @@ void bench_rl_updates(std::ostream& os) {
     buf.add(obs.data_ptr<float>(), act.data_ptr<float>(), rew.data_ptr<float>(),
             next.data_ptr<float>(), flags.data(), flags.data(), nullptr, n);
     EnvReward reward;
-    Timing t = time_it([&] { sac.update(buf, reward); }, 5, 50);
-    os << fmt("  sac update    256 x 376/17     %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
-              t.cpu_ms)
-       << "  (target <= 3 ms)\n";
+    const std::vector<std::pair<bool, int>> sac_cases = {{false, 1}, {true, 1}, {true, 2}};
+    for (const auto& [analytic, threads] : sac_cases) {
+      algo::SacConfig cfg;
+      cfg.analytic_gradients = analytic;
+      cfg.update_threads = threads;
+      algo::Sac sac(376, 17, cfg);
+      Metrics last;
+      Timing t = time_it([&] { last = sac.update(buf, reward); }, 5, 50);
+      os << fmt("  sac update    256 x 376/17     %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
+                t.cpu_ms)
+         << (analytic ? (threads == 1 ? "  (analytic passes, 1 update thread; target <= 3 ms)\n"
+                                      : "  (analytic passes, 2 update threads)\n")
+                      : "  (autograd, 1 update thread)\n");
+      if (analytic) print_phases(os, last);
+    }
     const double macs = sac_update_macs(376, 17, {100, 100}, 256, 2);
-    os << fmt("      matmul floor: %.0f MFLOP = %.2f ms\n", 2 * macs / 1e6, floor_ms(macs, gflops));
+    os << fmt("      matmul floor: %.0f MFLOP = %.2f ms on one thread\n", 2 * macs / 1e6,
+              floor_ms(macs, gflops));
     Timing s = time_it([&] { buf.sample(256); }, 5, 200);
     os << fmt("  buffer sample 256 x 376/17     %8.3f ms  [%6.3f]\n", s.median_ms, s.min_ms);
   }

@@ -48,6 +48,11 @@ void add_train_options(CLI::App& cmd, TrainOptions& o) {
   cmd.add_option("--torch-threads", o.torch_threads, "Torch intra-op threads (0: all cores)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cmd.add_option("--update-threads", o.update_threads,
+                 "Threads of one TRPO / SAC update, the caller's included (0: --threads); the "
+                 "results do not depend on it")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd.add_option("--eval-every", l.eval_every, "Evaluate every E env steps (0: steps / 1000)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
@@ -236,6 +241,9 @@ void finalize_train_options(TrainOptions& o) {
   o.loop.steps = o.steps > 0 ? o.steps : (on_policy ? 5000000 : 1000000);
   o.loop.random_steps = on_policy ? 0 : o.rl.sac.random_steps;
   o.loop.update_after = on_policy ? 0 : o.rl.sac.update_after;
+  const int update_threads = o.update_threads > 0 ? o.update_threads : o.loop.threads;
+  o.rl.trpo.update_threads = update_threads;
+  o.rl.sac.update_threads = update_threads;
 }
 
 }  // namespace vild::cli

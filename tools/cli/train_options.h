@@ -23,6 +23,8 @@ struct TrainOptions {
   std::string out;
   std::string resume;
   int torch_threads = 1;
+  /// threads of one TRPO / SAC update (0: --threads); the results do not depend on it
+  int update_threads = 0;
   int64_t steps = 0;  // 0 = the reference's default for the algorithm (5M on-policy, 1M SAC)
   algo::RlConfigs rl;
   // imitation (--method other than rl)

@@ -1,0 +1,31 @@
+// nets/gemm.h: float32 matrix products for the hand-written forward/backward passes (TRPO's
+// Fisher product and value regression, SAC's analytic update). On CPUs with AVX-512 or AVX2/FMA
+// they run Eigen's GEMM compiled for that instruction set (nets/gemm_kernel.inc, selected at run
+// time); elsewhere, or for layouts it does not take, torch's at::mm. Single-threaded and
+// deterministic: the same inputs give the same bits on any thread.
+//
+// Why: this machine's OpenBLAS (Debian's, used by libtorch) reaches ~95 GFLOP/s on these shapes
+// and serialises concurrent calls from two threads (1.1x for two threads, measured); Eigen's
+// AVX-512 kernel reaches ~125 GFLOP/s and two threads run side by side (1.9x).
+#pragma once
+
+#include <ATen/core/Tensor.h>
+
+#include <string>
+
+namespace vild::nets {
+
+/// out = a b (accumulate: out += a b). a [m, k], b [k, n], out [m, n]: 2-D float32 CPU tensors;
+/// a and b may be transposed views (t() of a contiguous tensor); out must have unit column
+/// stride (else the product goes through a temporary).
+void gemm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b,
+              bool accumulate = false);
+/// a b as a new contiguous tensor
+at::Tensor mm(const at::Tensor& a, const at::Tensor& b);
+/// bias + a b with bias [n] added to every row (at::addmm(bias, a, b))
+at::Tensor addmm(const at::Tensor& bias, const at::Tensor& a, const at::Tensor& b);
+/// "avx512", "avx2" or "aten": the kernel gemm_out uses on this CPU (the environment variable
+/// VILD_GEMM=aten selects at::mm everywhere, e.g. to compare)
+std::string gemm_kernel_name();
+
+}  // namespace vild::nets

@@ -1,0 +1,80 @@
+// vild::TaskPool: every task runs exactly once, the caller helps, exceptions reach the waiter.
+#include "vild/task_pool.h"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+namespace vild {
+namespace {
+
+TEST(TaskPool, EveryTaskRunsOnceWithAndWithoutWorkers) {
+  for (int threads : {1, 2, 3}) {
+    TaskPool pool(threads);
+    EXPECT_EQ(pool.threads(), threads);
+    std::vector<std::atomic<int>> runs(50);
+    std::vector<std::function<void()>> fns;
+    for (size_t i = 0; i < runs.size(); ++i) fns.emplace_back([&runs, i] { ++runs[i]; });
+    for (int round = 0; round < 20; ++round) pool.run(fns);
+    for (auto& r : runs) EXPECT_EQ(r.load(), 20) << "threads " << threads;
+  }
+}
+
+TEST(TaskPool, NoWorkersRunsInsideWaitInWaitOrder) {
+  TaskPool pool(1);
+  std::vector<int> order;
+  auto a = pool.submit([&] { order.push_back(1); });
+  auto b = pool.submit([&] { order.push_back(2); });
+  EXPECT_TRUE(order.empty());  // nothing runs before its wait
+  pool.wait(b);
+  pool.wait(a);
+  pool.wait(a);  // a finished task: returns at once
+  EXPECT_EQ(order, (std::vector<int>{2, 1}));
+}
+
+TEST(TaskPool, WorkerRunsTasksWhileTheCallerWorks) {
+  TaskPool pool(2);
+  std::atomic<bool> started{false};
+  std::thread::id ran_on;
+  auto t = pool.submit([&] {
+    ran_on = std::this_thread::get_id();
+    started = true;
+  });
+  // the caller does not wait: the worker picks the task up on its own
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!started && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
+  EXPECT_TRUE(started.load());
+  pool.wait(t);
+  EXPECT_NE(ran_on, std::this_thread::get_id());
+}
+
+TEST(TaskPool, ExceptionsReachTheWaiterAfterEveryTaskEnded) {
+  for (int threads : {1, 2}) {
+    TaskPool pool(threads);
+    std::atomic<int> done{0};
+    std::vector<std::function<void()>> fns = {
+        [&] { ++done; },
+        [&] {
+          ++done;
+          throw std::runtime_error("task 1 failed");
+        },
+        [&] { ++done; }};
+    try {
+      pool.run(fns);
+      ADD_FAILURE() << "no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "task 1 failed");
+    }
+    EXPECT_EQ(done.load(), 3);
+    auto t = pool.submit([] { throw std::logic_error("x"); });
+    EXPECT_THROW(pool.wait(t), std::logic_error);
+    EXPECT_THROW(pool.wait(t), std::logic_error);  // the error stays with the task
+  }
+}
+
+}  // namespace
+}  // namespace vild

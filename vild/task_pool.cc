@@ -1,0 +1,133 @@
+#include "vild/task_pool.h"
+
+#include <ATen/Parallel.h>
+
+#include <chrono>
+#include <utility>
+
+namespace vild {
+
+namespace {
+
+constexpr auto kSpin = std::chrono::microseconds(300);
+
+inline void cpu_relax() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_ia32_pause();
+#endif
+}
+
+// spins until done() or kSpin has passed; true when done() held
+template <class Done>
+bool spin_until(Done done) {
+  const auto deadline = std::chrono::steady_clock::now() + kSpin;
+  for (int i = 0;; ++i) {
+    if (done()) return true;
+    if ((i & 63) == 63 && std::chrono::steady_clock::now() > deadline) return false;
+    cpu_relax();
+  }
+}
+
+}  // namespace
+
+TaskPool::TaskPool(int threads) : intra_op_threads_(at::get_num_threads()) {
+  for (int i = 1; i < threads; ++i) {
+    workers_.emplace_back([this] {
+      at::set_num_threads(intra_op_threads_);
+      worker_loop();
+    });
+  }
+}
+
+TaskPool::~TaskPool() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+    stopping_ = true;
+  }
+  work_cv_.notify_all();
+  for (auto& w : workers_) w.join();
+}
+
+bool TaskPool::claim(Task& task) {
+  int expected = 0;
+  return task.state.compare_exchange_strong(expected, 1, std::memory_order_acq_rel);
+}
+
+void TaskPool::finish(Task& task) {
+  try {
+    task.fn();
+  } catch (...) {
+    task.error = std::current_exception();
+  }
+  {
+    // under the lock, so a waiter cannot miss the notification between its check and its wait
+    std::lock_guard<std::mutex> lock(mutex_);
+    task.state.store(2, std::memory_order_release);
+  }
+  done_cv_.notify_all();
+}
+
+void TaskPool::worker_loop() {
+  for (;;) {
+    Handle task;
+    spin_until([this] { return queued_.load(std::memory_order_acquire) > 0 || stopping_.load(); });
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      work_cv_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+      if (stop_) return;
+      task = std::move(queue_.front());
+      queue_.pop_front();
+      queued_.fetch_sub(1, std::memory_order_relaxed);
+    }
+    // the caller may have run it already while waiting for it
+    if (claim(*task)) finish(*task);
+  }
+}
+
+TaskPool::Handle TaskPool::submit(std::function<void()> fn) {
+  auto task = std::make_shared<Task>();
+  task->fn = std::move(fn);
+  if (!workers_.empty()) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      queue_.push_back(task);
+      queued_.fetch_add(1, std::memory_order_release);
+    }
+    work_cv_.notify_one();
+  }
+  return task;
+}
+
+void TaskPool::wait(const Handle& task) {
+  if (claim(*task)) {
+    finish(*task);
+  } else if (!spin_until([&] { return task->state.load(std::memory_order_acquire) == 2; })) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_cv_.wait(lock, [&] { return task->state.load(std::memory_order_acquire) == 2; });
+  }
+  if (task->error) std::rethrow_exception(task->error);
+}
+
+void TaskPool::run(const std::vector<std::function<void()>>& fns) {
+  if (fns.empty()) return;
+  std::vector<Handle> tasks;
+  tasks.reserve(fns.size());
+  for (size_t i = 1; i < fns.size(); ++i) tasks.push_back(submit(fns[i]));
+  std::exception_ptr first;
+  try {
+    fns[0]();
+  } catch (...) {
+    first = std::current_exception();
+  }
+  for (auto& t : tasks) {
+    try {
+      wait(t);
+    } catch (...) {
+      if (!first) first = std::current_exception();
+    }
+  }
+  if (first) std::rethrow_exception(first);
+}
+
+}  // namespace vild

@@ -1,0 +1,69 @@
+// vild/task_pool.h: the caller's thread plus a few workers sharing the pieces of one update
+// (TRPO's value regression beside its policy step, the halves of a Fisher product, SAC's two
+// critics). Whoever gets to a task first runs it: a caller that waits for a task nobody has
+// started runs it itself, so with no workers everything runs inline, in submission order of the
+// waits, and the results never depend on how many threads there are. Idle workers and waiting
+// callers spin for a fraction of a millisecond before they sleep: one update's tasks follow each
+// other closely, and waking a sleeping thread costs ~0.1 ms on a virtual machine.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <exception>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+namespace vild {
+
+class TaskPool {
+ public:
+  struct Task;
+  using Handle = std::shared_ptr<Task>;
+
+  /// `threads` counts the caller: 1 (or less) = no workers, everything runs inside wait().
+  /// Workers use the creating thread's torch intra-op thread count (a new thread would otherwise
+  /// start with OpenMP's default, all cores, and fight the caller for them).
+  explicit TaskPool(int threads = 1);
+  TaskPool(const TaskPool&) = delete;
+  TaskPool& operator=(const TaskPool&) = delete;
+  /// finishes nothing: tasks not yet started are dropped, running ones are joined
+  ~TaskPool();
+
+  /// the caller plus the workers
+  int threads() const { return static_cast<int>(workers_.size()) + 1; }
+
+  /// queues `fn` for a worker (or for the caller's wait(), whichever comes first)
+  Handle submit(std::function<void()> fn);
+  /// returns when the task has run: runs it here if no worker has started it, else blocks until
+  /// it ends; rethrows the exception it threw
+  void wait(const Handle& task);
+  /// runs fns[1..] as tasks and fns[0] here, then waits for all (in order); rethrows the first
+  /// exception after every task has ended
+  void run(const std::vector<std::function<void()>>& fns);
+
+ private:
+  void worker_loop();
+  static bool claim(Task& task);
+  void finish(Task& task);
+
+  std::mutex mutex_;
+  std::condition_variable work_cv_, done_cv_;
+  std::deque<Handle> queue_;
+  std::atomic<int> queued_{0};  // queue_.size(), readable without the lock (spinning)
+  bool stop_ = false;
+  std::atomic<bool> stopping_{false};
+  int intra_op_threads_ = 1;
+  std::vector<std::thread> workers_;
+};
+
+struct TaskPool::Task {
+  std::function<void()> fn;
+  std::atomic<int> state{0};  // 0 queued, 1 running, 2 done
+  std::exception_ptr error;
+};
+
+}  // namespace vild
