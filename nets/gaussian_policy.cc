@@ -47,15 +47,17 @@ PolicySample GaussianPolicyImpl::sample(const at::Tensor& obs, c10::optional<at:
 
 PolicySample GaussianPolicyImpl::sample_full(const at::Tensor& obs, bool antithetic,
                                              c10::optional<at::Generator> gen) {
-  at::Tensor eps = at::randn({obs.size(0), act_dim()}, std::move(gen), at::TensorOptions(at::kFloat));
+  at::Tensor eps =
+      at::randn({obs.size(0), act_dim()}, std::move(gen), at::TensorOptions(at::kFloat));
   return sample_full_from_noise(obs, antithetic, eps);
 }
 
 PolicySample GaussianPolicyImpl::sample_full_from_noise(const at::Tensor& obs, bool antithetic,
                                                         const at::Tensor& eps) {
   GaussianParams p = forward(obs);
-  VILD_CHECK(eps.sizes() == p.mean.sizes(), "GaussianPolicy::sample_full_from_noise: eps has shape ",
-             eps.sizes(), ", expected the mean's ", p.mean.sizes());
+  VILD_CHECK(eps.sizes() == p.mean.sizes(),
+             "GaussianPolicy::sample_full_from_noise: eps has shape ", eps.sizes(),
+             ", expected the mean's ", p.mean.sizes());
   at::Tensor noise = at::exp(p.log_std) * eps;
   PolicySample s;
   // log N(mu +- sigma eps; mu, sigma) depends on eps only through eps^2 (same value and gradient

@@ -72,7 +72,8 @@ struct GaussianPolicyImpl : torch::nn::Module {
                            c10::optional<at::Generator> gen = c10::nullopt);
   /// the same with the standard-normal noise eps [B, d_a] given (sample_full draws it with
   /// at::randn({B, d_a}, gen))
-  PolicySample sample_full_from_noise(const at::Tensor& obs, bool antithetic, const at::Tensor& eps);
+  PolicySample sample_full_from_noise(const at::Tensor& obs, bool antithetic,
+                                      const at::Tensor& eps);
   /// only the action of sample(obs, gen) (the same draw from the same generator state, without
   /// the log-prob and bookkeeping): what an env step needs
   at::Tensor sample_action(const at::Tensor& obs, c10::optional<at::Generator> gen = c10::nullopt);

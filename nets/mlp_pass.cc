@@ -21,7 +21,8 @@ at::Tensor activation_backward(const at::Tensor& g, const at::Tensor& h, Activat
 
 void ensure(std::vector<at::Tensor>& grads, size_t i, const at::Tensor& like) {
   if (grads.size() <= i) grads.resize(i + 1);
-  if (!grads[i].defined() || !grads[i].sizes().equals(like.sizes())) grads[i] = at::empty_like(like);
+  if (!grads[i].defined() || !grads[i].sizes().equals(like.sizes()))
+    grads[i] = at::empty_like(like);
 }
 
 // the remaining layers (after the first pre-activation z0) of a forward pass
@@ -79,7 +80,7 @@ MlpPass mlp_forward_shared_cached(const MlpImpl& mlp, const at::Tensor& shared,
   pass.k = rows.size(0) / b;
   const at::Tensor& w = (*all.front())->weight;
   at::Tensor zs = nets::addmm((*all.front())->bias, shared, w.narrow(1, 0, s).t());  // [B, H]
-  at::Tensor z = nets::mm(rows, w.narrow(1, s, r).t());                           // [k B, H]
+  at::Tensor z = nets::mm(rows, w.narrow(1, s, r).t());                              // [k B, H]
   z.view({pass.k, b, -1}).add_(zs);
   forward_rest(mlp, z, pass);
   return pass;
@@ -92,9 +93,9 @@ at::Tensor mlp_backward(const MlpImpl& mlp, const MlpPass& pass, const at::Tenso
   const auto all = linears(mlp);
   const int64_t n = pass.out.size(0);
   if (len < 0) len = n - begin;
-  VILD_CHECK(begin >= 0 && begin + len <= n && g_out.size(0) == len,
-             "mlp_backward: rows [", begin, ", ", begin + len, ") and g_out ", g_out.sizes(),
-             " do not fit a pass of ", n, " rows");
+  VILD_CHECK(begin >= 0 && begin + len <= n && g_out.size(0) == len, "mlp_backward: rows [", begin,
+             ", ", begin + len, ") and g_out ", g_out.sizes(), " do not fit a pass of ", n,
+             " rows");
   VILD_CHECK(!pass.is_shared() || (grads == nullptr && begin == 0 && len == n),
              "mlp_backward: a shared pass gives the input gradient of all rows only");
   const bool has_head = static_cast<bool>(mlp.head());
@@ -110,7 +111,8 @@ at::Tensor mlp_backward(const MlpImpl& mlp, const MlpPass& pass, const at::Tenso
       g = activation_backward(g, h.narrow(0, begin, len), mlp.activation());
     }
     if (grads != nullptr) {
-      const at::Tensor in = i == 0 ? pass.x.narrow(0, begin, len) : pass.inputs[i - 1].narrow(0, begin, len);
+      const at::Tensor in =
+          i == 0 ? pass.x.narrow(0, begin, len) : pass.inputs[i - 1].narrow(0, begin, len);
       ensure(*grads, 2 * i, w);
       ensure(*grads, 2 * i + 1, (*all[i])->bias);
       gemm_out((*grads)[2 * i], g.t(), in);
@@ -119,8 +121,9 @@ at::Tensor mlp_backward(const MlpImpl& mlp, const MlpPass& pass, const at::Tenso
     if (i > 0) {
       g = nets::mm(g, w);
     } else if (want_input_grad) {
-      input_grad = pass.is_shared() ? nets::mm(g, w.narrow(1, pass.shared.size(1), pass.rows.size(1)))
-                                    : nets::mm(g, w);
+      input_grad = pass.is_shared()
+                       ? nets::mm(g, w.narrow(1, pass.shared.size(1), pass.rows.size(1)))
+                       : nets::mm(g, w);
     }
   }
   return input_grad;

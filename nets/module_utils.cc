@@ -1,13 +1,12 @@
 #include "nets/module_utils.h"
 
-#include <algorithm>
-
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Functions.h>
 #include <c10/core/GradMode.h>
 #include <c10/util/string_utils.h>
 #include <torch/optim/adam.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <vector>
@@ -95,18 +94,18 @@ struct AdamScalars {
   float b1, a1, b2, a2, sqrt_bc2, eps, neg_step, wd;
 };
 
-#define VILD_ADAM_BODY                                   \
-  for (int64_t i = 0; i < n; ++i) {                      \
-    float gi = g[i];                                     \
-    if (c.wd != 0.0f) gi = std::fma(p[i], c.wd, gi);     \
-    m[i] = std::fma(gi, c.a1, m[i] * c.b1);              \
-    v[i] = v[i] * c.b2 + c.a2 * gi * gi;                 \
+#define VILD_ADAM_BODY                                        \
+  for (int64_t i = 0; i < n; ++i) {                           \
+    float gi = g[i];                                          \
+    if (c.wd != 0.0f) gi = std::fma(p[i], c.wd, gi);          \
+    m[i] = std::fma(gi, c.a1, m[i] * c.b1);                   \
+    v[i] = v[i] * c.b2 + c.a2 * gi * gi;                      \
     const float denom = std::sqrt(v[i]) / c.sqrt_bc2 + c.eps; \
-    p[i] = p[i] + c.neg_step * m[i] / denom;             \
+    p[i] = p[i] + c.neg_step * m[i] / denom;                  \
   }
 
-__attribute__((target("avx2,fma"), optimize("fp-contract=off", "no-math-errno",
-                                             "tree-vectorize"))) void
+__attribute__((target("avx2,fma"),
+               optimize("fp-contract=off", "no-math-errno", "tree-vectorize"))) void
 adam_kernel_avx2(float* __restrict p, const float* __restrict g, float* __restrict m,
                  float* __restrict v, int64_t n, AdamScalars c) {
   VILD_ADAM_BODY
@@ -129,8 +128,7 @@ void adam_kernel(float* p, const float* g, float* m, float* v, int64_t n, const 
 }
 
 bool fusable(const at::Tensor& t) {
-  return t.defined() && t.scalar_type() == at::kFloat && t.device().is_cpu() &&
-         t.is_contiguous();
+  return t.defined() && t.scalar_type() == at::kFloat && t.device().is_cpu() && t.is_contiguous();
 }
 
 }  // namespace
@@ -147,7 +145,8 @@ void adam_step_impl(torch::optim::Adam& optim, const std::vector<at::Tensor>* on
       if (!fusable(p) || (p.grad().defined() && !fusable(p.grad()))) fused = false;
     }
     if (!fused) {
-      VILD_CHECK(only == nullptr, "nets::adam_step on a subset of the parameters needs float32 "
+      VILD_CHECK(only == nullptr,
+                 "nets::adam_step on a subset of the parameters needs float32 "
                  "contiguous parameters and gradients and no amsgrad");
       optim.step();
       return;
@@ -159,14 +158,15 @@ void adam_step_impl(torch::optim::Adam& optim, const std::vector<at::Tensor>* on
     for (auto& p : group.params()) {
       const at::Tensor& grad = p.grad();
       if (!grad.defined()) continue;
-      if (only != nullptr &&
-          std::none_of(only->begin(), only->end(), [&](const at::Tensor& t) { return t.is_same(p); })) {
+      if (only != nullptr && std::none_of(only->begin(), only->end(),
+                                          [&](const at::Tensor& t) { return t.is_same(p); })) {
         continue;
       }
       const std::string key = c10::guts::to_string(p.unsafeGetTensorImpl());
       auto it = states.find(key);
       if (it == states.end()) {
-        VILD_CHECK(only == nullptr, "nets::adam_step on a subset: a parameter has no Adam state "
+        VILD_CHECK(only == nullptr,
+                   "nets::adam_step on a subset: a parameter has no Adam state "
                    "yet (call nets::adam_prepare first)");
         auto st = std::make_unique<torch::optim::AdamParamState>();
         st->step(0);
@@ -185,11 +185,11 @@ void adam_step_impl(torch::optim::Adam& optim, const std::vector<at::Tensor>* on
       const double bc1 = 1 - std::pow(beta1, st.step());
       const double bc2 = 1 - std::pow(beta2, st.step());
       const double step_size = options.lr() / bc1;
-      const AdamScalars c{static_cast<float>(beta1),         static_cast<float>(1 - beta1),
-                          static_cast<float>(beta2),         static_cast<float>(1 - beta2),
-                          static_cast<float>(std::sqrt(bc2)), static_cast<float>(options.eps()),
-                          static_cast<float>(-step_size),
-                          static_cast<float>(options.weight_decay())};
+      const AdamScalars c{
+          static_cast<float>(beta1),          static_cast<float>(1 - beta1),
+          static_cast<float>(beta2),          static_cast<float>(1 - beta2),
+          static_cast<float>(std::sqrt(bc2)), static_cast<float>(options.eps()),
+          static_cast<float>(-step_size),     static_cast<float>(options.weight_decay())};
       adam_kernel(p.data_ptr<float>(), grad.data_ptr<float>(), m.data_ptr<float>(),
                   v.data_ptr<float>(), p.numel(), c);
     }

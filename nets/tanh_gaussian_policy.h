@@ -36,7 +36,8 @@ struct TanhGaussianPolicyImpl : torch::nn::Module {
   PolicySample sample_full(const at::Tensor& obs, bool antithetic,
                            c10::optional<at::Generator> gen = c10::nullopt);
   /// the same with the noise given (see GaussianPolicyImpl::sample_full_from_noise)
-  PolicySample sample_full_from_noise(const at::Tensor& obs, bool antithetic, const at::Tensor& eps);
+  PolicySample sample_full_from_noise(const at::Tensor& obs, bool antithetic,
+                                      const at::Tensor& eps);
   /// log pi(act | obs) [B] of a squashed action: raw = atanh(act) (act clamped to |a| <= 1 - 1e-6),
   /// then the corrected density. (The reference's get_log_prob instead treats act as raw, §10.6.)
   at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act);

@@ -103,9 +103,7 @@ at::Tensor Sac::act(const at::Tensor& obs, bool deterministic) {
   return actor_->sample_action(obs, gen_);
 }
 
-RlTrainer::GreedyPolicy Sac::greedy_snapshot() {
-  return frozen_greedy_copy(snapshot_, actor_);
-}
+RlTrainer::GreedyPolicy Sac::greedy_snapshot() { return frozen_greedy_copy(snapshot_, actor_); }
 
 at::Tensor Sac::log_prob(const at::Tensor& obs, const at::Tensor& act) {
   c10::NoGradGuard no_grad;
@@ -198,14 +196,18 @@ struct SquashedSample {
 
 SquashedSample squashed_sample(const nets::GaussianPolicyImpl& policy, const at::Tensor& obs,
                                const at::Tensor& eps, int64_t k) {
+  VILD_CHECK(policy.std_mode() == nets::StdMode::kStateDependent,
+             "Sac: the analytic update needs the state-dependent log-std head (param_std 1)");
   SquashedSample s;
   s.trunk = nets::mlp_forward_cached(*policy.trunk(), obs);
   const at::Tensor& h = s.trunk.out;
-  s.mean = nets::fast_tanh(nets::addmm(policy.mean_head()->bias, h, policy.mean_head()->weight.t()));
+  s.mean =
+      nets::fast_tanh(nets::addmm(policy.mean_head()->bias, h, policy.mean_head()->weight.t()));
   s.log_std_pre = nets::addmm(policy.log_std_head()->bias, h, policy.log_std_head()->weight.t());
   s.log_std = at::clamp(s.log_std_pre, nets::kLogStdMin, nets::kLogStdMax);
   s.noise = at::exp(s.log_std) * eps;
-  const at::Tensor raw = k == 1 ? s.mean + s.noise : at::cat({s.mean + s.noise, s.mean - s.noise}, 0);
+  const at::Tensor raw =
+      k == 1 ? s.mean + s.noise : at::cat({s.mean + s.noise, s.mean - s.noise}, 0);
   const at::Tensor lp = nets::gaussian_log_prob_from_noise(eps, s.log_std);
   s.action = at::tanh(raw);
   s.log_prob = (k == 1 ? lp : at::cat({lp, lp}, 0)) - nets::tanh_log_det(raw);
@@ -246,24 +248,26 @@ Metrics Sac::update_analytic(const TransitionBatch& batch, const at::Tensor& r,
   at::Tensor y;
   nets::MlpPass q1_pass, q2_pass;
   SquashedSample pi;
-  pool_->run({[&] {
-                c10::NoGradGuard ng;
-                const SquashedSample next =
-                    squashed_sample(*target_actor_->gaussian(), batch.next_obs, eps_next, k);
-                const at::Tensor qt1 = nets::mlp_forward_shared_cached(
-                    *target_critic_->q1_net(), batch.next_obs, next.action).out.squeeze(1);
-                const at::Tensor qt2 = nets::mlp_forward_shared_cached(
-                    *target_critic_->q2_net(), batch.next_obs, next.action).out.squeeze(1);
-                y = sac_critic_target(rep(r), rep(mask), qt1, qt2, next.log_prob, alpha,
-                                      config_.gamma);
-              },
-              [&] {
-                c10::NoGradGuard ng;
-                const at::Tensor x = at::cat({obs, batch.act}, -1);
-                q1_pass = nets::mlp_forward_cached(q1_net, x);
-                q2_pass = nets::mlp_forward_cached(q2_net, x);
-                pi = squashed_sample(actor, obs, eps_pi, k);
-              }});
+  pool_->run(
+      {[&] {
+         c10::NoGradGuard ng;
+         const SquashedSample next =
+             squashed_sample(*target_actor_->gaussian(), batch.next_obs, eps_next, k);
+         const at::Tensor qt1 =
+             nets::mlp_forward_shared_cached(*target_critic_->q1_net(), batch.next_obs, next.action)
+                 .out.squeeze(1);
+         const at::Tensor qt2 =
+             nets::mlp_forward_shared_cached(*target_critic_->q2_net(), batch.next_obs, next.action)
+                 .out.squeeze(1);
+         y = sac_critic_target(rep(r), rep(mask), qt1, qt2, next.log_prob, alpha, config_.gamma);
+       },
+       [&] {
+         c10::NoGradGuard ng;
+         const at::Tensor x = at::cat({obs, batch.act}, -1);
+         q1_pass = nets::mlp_forward_cached(q1_net, x);
+         q2_pass = nets::mlp_forward_cached(q2_net, x);
+         pi = squashed_sample(actor, obs, eps_pi, k);
+       }});
   const nets::MlpPass& trunk = pi.trunk;
   const at::Tensor &mean = pi.mean, &log_std_pre = pi.log_std_pre, &log_std = pi.log_std;
   const at::Tensor &noise = pi.noise, &action = pi.action, &log_pi = pi.log_prob;
@@ -348,9 +352,9 @@ Metrics Sac::update_analytic(const TransitionBatch& batch, const at::Tensor& r,
   };
   pool_->run({actor_half(0), actor_half(1),
               [&] { nets::soft_update(*target_critic_, *critic_, config_.tau); }});
-  VILD_CHECK(half_grads[0].size() == actor_params_.size(),
-             "Sac::update_analytic: the actor has ", actor_params_.size(),
-             " parameters but its backward pass produced ", half_grads[0].size(),
+  VILD_CHECK(half_grads[0].size() == actor_params_.size(), "Sac::update_analytic: the actor has ",
+             actor_params_.size(), " parameters but its backward pass produced ",
+             half_grads[0].size(),
              " gradients (the policy must be a state-dependent-std TanhGaussianPolicy)");
   for (size_t i = 0; i < actor_params_.size(); ++i) {
     actor_params_[i].mutable_grad() = half_grads[0][i].add_(half_grads[1][i]);

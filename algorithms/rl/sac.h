@@ -112,8 +112,10 @@ class Sac final : public RlTrainer {
   at::Generator& generator() { return gen_; }
 
  private:
-  Metrics update_autograd(const TransitionBatch& batch, const at::Tensor& r, const at::Tensor& mask);
-  Metrics update_analytic(const TransitionBatch& batch, const at::Tensor& r, const at::Tensor& mask);
+  Metrics update_autograd(const TransitionBatch& batch, const at::Tensor& r,
+                          const at::Tensor& mask);
+  Metrics update_analytic(const TransitionBatch& batch, const at::Tensor& r,
+                          const at::Tensor& mask);
 
   SacConfig config_;
   nets::TanhGaussianPolicy actor_{nullptr}, target_actor_{nullptr};

@@ -15,9 +15,9 @@
 #include <vector>
 
 #include "algorithms/rl/gae.h"
+#include "algorithms/rl/gaussian_on_policy.h"
 #include "nets/gaussian_policy.h"
 #include "nets/value_net.h"
-#include "algorithms/rl/gaussian_on_policy.h"
 #include "vild/rl_trainer.h"
 #include "vild/task_pool.h"
 

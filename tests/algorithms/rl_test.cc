@@ -10,9 +10,9 @@
 #include <torch/serialize/output-archive.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -377,7 +377,8 @@ TEST_F(RlTest, TrpoUpdateThreadsDoNotChangeTheUpdate) {
     EXPECT_EQ(metric(m1, "loss/value"), metric(m2, "loss/value"));
     EXPECT_EQ(metric(m1, "trpo/kl"), metric(m2, "trpo/kl"));
   }
-  EXPECT_TRUE(at::equal(nets::flat_parameters(*one.policy()), nets::flat_parameters(*two.policy())));
+  EXPECT_TRUE(
+      at::equal(nets::flat_parameters(*one.policy()), nets::flat_parameters(*two.policy())));
   EXPECT_TRUE(at::equal(nets::flat_parameters(*one.value()), nets::flat_parameters(*two.value())));
   cfg.update_threads = 0;
   EXPECT_THROW(cfg.validate(), vild::Error);

@@ -17,18 +17,22 @@ namespace {
 // matrix, or a row slice
 at::Tensor make(int64_t r, int64_t c, int layout) {
   switch (layout) {
-    case 0: return at::randn({r, c});
-    case 1: return at::randn({c, r}).t();
-    case 2: return at::randn({r, c + 3}).narrow(1, 1, c);
-    default: return at::randn({r + 2, c}).narrow(0, 1, r);
+    case 0:
+      return at::randn({r, c});
+    case 1:
+      return at::randn({c, r}).t();
+    case 2:
+      return at::randn({r, c + 3}).narrow(1, 1, c);
+    default:
+      return at::randn({r + 2, c}).narrow(0, 1, r);
   }
 }
 
 TEST(Gemm, MatchesAtMmForEveryLayoutAndEdgeShape) {
   at::manual_seed(5);
   std::vector<std::tuple<int64_t, int64_t, int64_t>> shapes = {
-      {1, 1, 1}, {1, 7, 5}, {6, 1, 4}, {5, 6, 1}, {1, 9, 1}, {37, 17, 100}, {128, 100, 100},
-      {3, 393, 2}};
+      {1, 1, 1}, {1, 7, 5},     {6, 1, 4},       {5, 6, 1},
+      {1, 9, 1}, {37, 17, 100}, {128, 100, 100}, {3, 393, 2}};
   for (auto [m, k, n] : shapes) {
     for (int la = 0; la < 4; ++la) {
       for (int lb = 0; lb < 4; ++lb) {

@@ -56,13 +56,12 @@ TEST(TaskPool, ExceptionsReachTheWaiterAfterEveryTaskEnded) {
   for (int threads : {1, 2}) {
     TaskPool pool(threads);
     std::atomic<int> done{0};
-    std::vector<std::function<void()>> fns = {
-        [&] { ++done; },
-        [&] {
-          ++done;
-          throw std::runtime_error("task 1 failed");
-        },
-        [&] { ++done; }};
+    std::vector<std::function<void()>> fns = {[&] { ++done; },
+                                              [&] {
+                                                ++done;
+                                                throw std::runtime_error("task 1 failed");
+                                              },
+                                              [&] { ++done; }};
     try {
       pool.run(fns);
       ADD_FAILURE() << "no exception";

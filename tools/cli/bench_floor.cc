@@ -1,6 +1,5 @@
 // the matmul floor of the benchmarks (declared in tools/bench/bench_floor.h)
 #include "tools/bench/bench_floor.h"
-#include "tools/bench/bench_timing.h"
 
 #include <ATen/Functions.h>
 #include <ATen/Parallel.h>
@@ -8,6 +7,9 @@
 #include <algorithm>
 #include <ctime>
 #include <tuple>
+
+#include "nets/gemm.h"
+#include "tools/bench/bench_timing.h"
 
 namespace vild::bench {
 
@@ -19,7 +21,8 @@ double mlp_forward_macs(const std::vector<int64_t>& dims, double rows) {
 
 double mlp_backward_macs(const std::vector<int64_t>& dims, double rows) {
   double m = mlp_forward_macs(dims, rows);  // dW
-  if (dims.size() >= 2) m += mlp_forward_macs(dims, rows) - static_cast<double>(dims[0] * dims[1]) * rows;
+  if (dims.size() >= 2)
+    m += mlp_forward_macs(dims, rows) - static_cast<double>(dims[0] * dims[1]) * rows;
   return m;
 }
 
@@ -51,9 +54,9 @@ double sac_update_macs(int64_t obs_dim, int64_t act_dim, const std::vector<int64
   // one Q on k B rows whose state part of the first layer is projected once for B rows
   const double q_shared =
       b * obs_dim * hidden.front() + kb * act_dim * hidden.front() + mlp_forward_macs(q_rest, kb);
-  double m = mlp_forward_macs(actor, b) + 2 * q_shared;                     // target y
-  m += 2 * (mlp_forward_macs(q, b) + mlp_backward_macs(q, b));              // critic step
-  m += mlp_forward_macs(actor, b) + q_shared;                               // actor forward
+  double m = mlp_forward_macs(actor, b) + 2 * q_shared;         // target y
+  m += 2 * (mlp_forward_macs(q, b) + mlp_backward_macs(q, b));  // critic step
+  m += mlp_forward_macs(actor, b) + q_shared;                   // actor forward
   // d Q1 / d a: back through Q1's later layers, then the action columns of its first layer
   m += mlp_forward_macs(q_rest, kb) + kb * act_dim * hidden.front();
   m += mlp_backward_macs(actor, b);
@@ -97,18 +100,29 @@ double best_sgemm_gflops() {
   const int threads = at::get_num_threads();
   at::set_num_threads(1);
   double best = 0;
-  for (auto [m, k, n] : {std::tuple<int64_t, int64_t, int64_t>{1000, 100, 100},
-                         {256, 376, 100},
-                         {512, 100, 100}}) {
-    at::Tensor a = at::randn({m, k}), b = at::randn({k, n}), c = at::empty({m, n});
-    for (int i = 0; i < 10; ++i) at::mm_out(c, a, b);
-    double t_best = 1e30;
-    for (int rep = 0; rep < 5; ++rep) {
-      const double t0 = thread_cpu_s();
-      for (int i = 0; i < 40; ++i) at::mm_out(c, a, b);
-      t_best = std::min(t_best, (thread_cpu_s() - t0) / 40);
+  // both kernels the updates use: torch's at::mm (OpenBLAS) and nets::gemm_out (Eigen, compiled
+  // for this CPU's vector width; usually the faster one here)
+  for (int kernel = 0; kernel < 2; ++kernel) {
+    for (auto [m, k, n] : {std::tuple<int64_t, int64_t, int64_t>{1000, 100, 100},
+                           {256, 376, 100},
+                           {512, 100, 100}}) {
+      at::Tensor a = at::randn({m, k}), b = at::randn({k, n}), c = at::empty({m, n});
+      auto product = [&] {
+        if (kernel == 0) {
+          at::mm_out(c, a, b);
+        } else {
+          nets::gemm_out(c, a, b);
+        }
+      };
+      for (int i = 0; i < 10; ++i) product();
+      double t_best = 1e30;
+      for (int rep = 0; rep < 5; ++rep) {
+        const double t0 = thread_cpu_s();
+        for (int i = 0; i < 40; ++i) product();
+        t_best = std::min(t_best, (thread_cpu_s() - t0) / 40);
+      }
+      best = std::max(best, 2.0 * static_cast<double>(m * k * n) / t_best / 1e9);
     }
-    best = std::max(best, 2.0 * static_cast<double>(m * k * n) / t_best / 1e9);
   }
   at::set_num_threads(threads);
   return best;

@@ -18,6 +18,7 @@
 #include "algorithms/rl/ppo.h"
 #include "algorithms/rl/sac.h"
 #include "algorithms/rl/trpo.h"
+#include "nets/gemm.h"
 #include "tools/bench/bench_floor.h"
 #include "tools/bench/bench_timing.h"
 #include "vild/malloc_tuning.h"
@@ -70,9 +71,10 @@ void bench_rl_updates(std::ostream& os) {
      << "): median wall ms [min wall] {median thread-CPU ms}\n";
   // the matmul floor: the update's multiply-adds at this core's best sgemm rate
   const double gflops = best_sgemm_gflops();
-  os << fmt("  best single-thread sgemm here: %.1f GFLOP/s (the floors below divide each update's\n"
-            "  matmul work by it: no implementation on one thread can be faster)\n",
-            gflops);
+  os << fmt("  best single-thread sgemm here: %.1f GFLOP/s", gflops)
+     << " (at::mm or nets::gemm_out, kernel " << nets::gemm_kernel_name()
+     << "; the\n  floors below divide each update's matmul work by it: a lower bound for one "
+        "thread)\n";
 
   // TRPO: 1000 rows of HalfCheetah size (17 / 6); reference settings, then the subsampled Fisher
   // update_threads 2: the caller plus one worker (results identical, see TrpoConfig)
@@ -87,9 +89,11 @@ void bench_rl_updates(std::ostream& os) {
     Timing t = time_it([&] { last = trpo.update_batch(b, b.reward); }, 2, 15);
     os << fmt("  trpo update   1000 x 17/6      %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
               t.cpu_ms)
-       << (stride == 1 ? (threads == 1 ? "  (reference full-batch Fisher, 1 update thread; target <= 15 ms)\n"
-                                       : "  (the same, 2 update threads)\n")
-                       : "  (fisher_stride 5, 1 update thread)\n");
+       << (stride == 1
+               ? (threads == 1
+                      ? "  (reference full-batch Fisher, 1 update thread; target <= 15 ms)\n"
+                      : "  (the same, 2 update threads)\n")
+               : "  (fisher_stride 5, 1 update thread)\n");
     print_phases(os, last);
     const double macs = bench::trpo_update_macs({17, 100, 100, 6}, {17, 100, 100, 1}, 1000,
                                                 cfg.value_epochs, cfg.cg_iters, stride);
