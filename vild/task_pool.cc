@@ -109,6 +109,22 @@ void TaskPool::wait(const Handle& task) {
   if (task->error) std::rethrow_exception(task->error);
 }
 
+bool TaskPool::cancel(const Handle& task) {
+  if (claim(*task)) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      task->state.store(2, std::memory_order_release);
+    }
+    done_cv_.notify_all();
+    return true;
+  }
+  try {
+    wait(task);
+  } catch (...) {
+  }
+  return false;
+}
+
 void TaskPool::run(const std::vector<std::function<void()>>& fns) {
   if (fns.empty()) return;
   std::vector<Handle> tasks;

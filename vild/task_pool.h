@@ -41,6 +41,9 @@ class TaskPool {
   /// returns when the task has run: runs it here if no worker has started it, else blocks until
   /// it ends; rethrows the exception it threw
   void wait(const Handle& task);
+  /// drops the task if nobody has started it (true: it will never run), else waits for it to
+  /// end and returns false (its exception is dropped): for leaving a scope early
+  bool cancel(const Handle& task);
   /// runs fns[1..] as tasks and fns[0] here, then waits for all (in order); rethrows the first
   /// exception after every task has ended
   void run(const std::vector<std::function<void()>>& fns);

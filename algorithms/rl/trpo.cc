@@ -329,17 +329,13 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
                            config_.value_minibatch, gen_, config_.analytic_gradients);
     value_ms = ms_since(t_value);
   });
-  // the task reads this frame: wait for it however this function is left
-  struct WaitOnExit {
+  // the task reads this frame: if the policy step throws, drop the value fit when it has not
+  // started, else wait for it (the normal path waits below and rethrows its error)
+  struct CancelOnExit {
     TaskPool& pool;
     const TaskPool::Handle& task;
-    ~WaitOnExit() {
-      try {
-        pool.wait(task);
-      } catch (...) {  // rethrown by the explicit wait on the normal path
-      }
-    }
-  } wait_on_exit{*pool_, value_task};
+    ~CancelOnExit() { pool.cancel(task); }
+  } cancel_on_exit{*pool_, value_task};
 
   const auto t_policy = Clock::now();
   // (c) policy step with the advantages from (a)

@@ -75,5 +75,29 @@ TEST(TaskPool, ExceptionsReachTheWaiterAfterEveryTaskEnded) {
   }
 }
 
+TEST(TaskPool, CancelDropsAnUnstartedTaskAndWaitsForAStartedOne) {
+  TaskPool inline_pool(1);
+  bool ran = false;
+  auto t = inline_pool.submit([&] { ran = true; });
+  EXPECT_TRUE(inline_pool.cancel(t));
+  inline_pool.wait(t);  // a cancelled task counts as ended
+  EXPECT_FALSE(ran);
+  auto u = inline_pool.submit([&] { ran = true; });
+  inline_pool.wait(u);
+  EXPECT_TRUE(ran);
+  EXPECT_FALSE(inline_pool.cancel(u));  // already ended
+
+  TaskPool pool(2);
+  std::atomic<bool> started{false}, finished{false};
+  auto v = pool.submit([&] {
+    started = true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    finished = true;
+  });
+  while (!started) std::this_thread::yield();
+  EXPECT_FALSE(pool.cancel(v));  // running: cancel waits for it
+  EXPECT_TRUE(finished.load());
+}
+
 }  // namespace
 }  // namespace vild
