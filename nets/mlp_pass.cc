@@ -14,9 +14,10 @@ at::Tensor activate(const at::Tensor& z, Activation act) {
   return act == Activation::kTanh ? fast_tanh(z) : z.clamp_min_(0);
 }
 
-// g * act'(z) from the activation's output h (relu: h > 0; tanh: 1 - h^2), as autograd does
+// g * act'(z) from the activation's output h (relu: h > 0; tanh: 1 - h^2, rounded as TRPO's
+// value regression always did)
 at::Tensor activation_backward(const at::Tensor& g, const at::Tensor& h, Activation act) {
-  return act == Activation::kTanh ? at::tanh_backward(g, h) : at::threshold_backward(g, h, 0);
+  return act == Activation::kTanh ? g * (1.0 - h.square()) : at::threshold_backward(g, h, 0);
 }
 
 void ensure(std::vector<at::Tensor>& grads, size_t i, const at::Tensor& like) {
@@ -127,6 +128,15 @@ at::Tensor mlp_backward(const MlpImpl& mlp, const MlpPass& pass, const at::Tenso
     }
   }
   return input_grad;
+}
+
+void mlp_backward_to_grads(const MlpImpl& mlp, const MlpPass& pass, const at::Tensor& g_out) {
+  auto params = mlp.parameters();
+  std::vector<at::Tensor> grads;
+  grads.reserve(params.size());
+  for (const auto& p : params) grads.push_back(p.grad());
+  mlp_backward(mlp, pass, g_out, &grads, false);
+  for (size_t i = 0; i < params.size(); ++i) params[i].mutable_grad() = grads[i];
 }
 
 }  // namespace vild::nets

@@ -37,5 +37,8 @@ MlpPass mlp_forward_shared_cached(const MlpImpl& mlp, const at::Tensor& shared,
 at::Tensor mlp_backward(const MlpImpl& mlp, const MlpPass& pass, const at::Tensor& g_out,
                         std::vector<at::Tensor>* grads, bool want_input_grad, int64_t begin = 0,
                         int64_t len = -1);
+/// mlp_backward of a plain pass over all rows with the parameter gradients written into each
+/// parameter's .grad (allocated once, then overwritten in place), ready for an optimiser step
+void mlp_backward_to_grads(const MlpImpl& mlp, const MlpPass& pass, const at::Tensor& g_out);
 
 }  // namespace vild::nets

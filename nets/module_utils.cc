@@ -134,6 +134,16 @@ bool fusable(const at::Tensor& t) {
 }  // namespace
 
 namespace {
+// the state torch's Adam creates on a parameter's first step: step 0, zero moments
+template <class States>
+auto add_adam_state(States& states, const std::string& key, const at::Tensor& p) {
+  auto st = std::make_unique<torch::optim::AdamParamState>();
+  st->step(0);
+  st->exp_avg(at::zeros_like(p, at::MemoryFormat::Preserve));
+  st->exp_avg_sq(at::zeros_like(p, at::MemoryFormat::Preserve));
+  return states.emplace(key, std::move(st)).first;
+}
+
 // adam_step's work; only != nullptr: just those parameters (states must exist, see adam_prepare)
 void adam_step_impl(torch::optim::Adam& optim, const std::vector<at::Tensor>* only) {
   c10::NoGradGuard no_grad;
@@ -168,11 +178,7 @@ void adam_step_impl(torch::optim::Adam& optim, const std::vector<at::Tensor>* on
         VILD_CHECK(only == nullptr,
                    "nets::adam_step on a subset: a parameter has no Adam state "
                    "yet (call nets::adam_prepare first)");
-        auto st = std::make_unique<torch::optim::AdamParamState>();
-        st->step(0);
-        st->exp_avg(at::zeros_like(p, at::MemoryFormat::Preserve));
-        st->exp_avg_sq(at::zeros_like(p, at::MemoryFormat::Preserve));
-        it = states.emplace(key, std::move(st)).first;
+        it = add_adam_state(states, key, p);
       }
       auto& st = static_cast<torch::optim::AdamParamState&>(*it->second);
       at::Tensor& m = st.exp_avg();
@@ -208,12 +214,7 @@ void adam_prepare(torch::optim::Adam& optim) {
   for (auto& group : optim.param_groups()) {
     for (auto& p : group.params()) {
       const std::string key = c10::guts::to_string(p.unsafeGetTensorImpl());
-      if (states.find(key) != states.end()) continue;
-      auto st = std::make_unique<torch::optim::AdamParamState>();
-      st->step(0);
-      st->exp_avg(at::zeros_like(p, at::MemoryFormat::Preserve));
-      st->exp_avg_sq(at::zeros_like(p, at::MemoryFormat::Preserve));
-      states.emplace(key, std::move(st));
+      if (states.find(key) == states.end()) add_adam_state(states, key, p);
     }
   }
 }

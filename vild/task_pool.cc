@@ -43,7 +43,6 @@ TaskPool::~TaskPool() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
-    stopping_ = true;
   }
   work_cv_.notify_all();
   for (auto& w : workers_) w.join();
@@ -71,7 +70,7 @@ void TaskPool::finish(Task& task) {
 void TaskPool::worker_loop() {
   for (;;) {
     Handle task;
-    spin_until([this] { return queued_.load(std::memory_order_acquire) > 0 || stopping_.load(); });
+    spin_until([this] { return queued_.load(std::memory_order_acquire) > 0 || stop_.load(); });
     {
       std::unique_lock<std::mutex> lock(mutex_);
       work_cv_.wait(lock, [this] { return stop_ || !queue_.empty(); });

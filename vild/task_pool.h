@@ -56,9 +56,8 @@ class TaskPool {
   std::mutex mutex_;
   std::condition_variable work_cv_, done_cv_;
   std::deque<Handle> queue_;
-  std::atomic<int> queued_{0};  // queue_.size(), readable without the lock (spinning)
-  bool stop_ = false;
-  std::atomic<bool> stopping_{false};
+  std::atomic<int> queued_{0};     // queue_.size(), readable without the lock (spinning)
+  std::atomic<bool> stop_{false};  // set under the lock, read while spinning too
   int intra_op_threads_ = 1;
   std::vector<std::thread> workers_;
 };

@@ -106,7 +106,7 @@ EvalResult evaluate_greedy(const std::string& env_id,
                            int episodes, uint64_t seed, int threads, int64_t context,
                            int64_t context_dim) {
   VILD_CHECK(context_dim >= 0 && (context_dim == 0 || (context >= 0 && context < context_dim)),
-             "evaluate_policy: context ", context, " with context_dim ", context_dim,
+             "evaluate_greedy: context ", context, " with context_dim ", context_dim,
              ", expected 0 <= context < context_dim (or context_dim 0 for a plain policy)");
   envs::EnvPoolOptions po;
   po.num_envs = episodes;

@@ -10,7 +10,7 @@
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
 
-#include "nets/gemm.h"
+#include "nets/mlp_pass.h"
 #include "nets/module_utils.h"
 #include "vild/error.h"
 
@@ -18,45 +18,17 @@ namespace vild::algo {
 
 namespace {
 
-// one regression step of V on (x, target) with a hand-written backward pass: the value net is
-// an Mlp (hidden layers + a 1-wide head), so the gradient is a few matmuls
+// one regression step of V on (x, target) with a hand-written backward pass (nets/mlp_pass.h):
+// the value net is an Mlp (hidden layers + a 1-wide head), so the gradient is a few matmuls
 double value_step_analytic(const nets::MlpImpl& mlp, torch::optim::Optimizer& optim,
                            const at::Tensor& x, const at::Tensor& target) {
   c10::NoGradGuard no_grad;
-  const auto& layers = mlp.hidden_layers();
-  const torch::nn::Linear& head = mlp.head();
-  std::vector<at::Tensor> inputs, dact;
-  at::Tensor h = x;
-  for (const auto& l : layers) {
-    inputs.push_back(h);
-    at::Tensor z = nets::addmm(l->bias, h, l->weight.t());
-    if (mlp.activation() == nets::Activation::kTanh) {
-      h = nets::fast_tanh(z);
-      dact.push_back(1.0 - h.square());
-    } else {
-      h = at::relu(z);
-      dact.push_back((z > 0).to(z.scalar_type()));
-    }
-  }
-  at::Tensor diff = nets::addmm(head->bias, h, head->weight.t()).squeeze(1) - target;
+  const nets::MlpPass pass = nets::mlp_forward_cached(mlp, x);
+  at::Tensor diff = pass.out.squeeze(1) - target;
   const double loss = diff.square().mean().item<double>();
   // d mean(diff^2) / d v = 2 diff / B
-  at::Tensor g = diff.mul(2.0 / static_cast<double>(x.size(0))).unsqueeze(1);
-  // gradients straight into .grad (allocated once, then overwritten in place)
-  auto grad_of = [](const at::Tensor& param) -> at::Tensor& {
-    at::Tensor& gr = param.mutable_grad();
-    if (!gr.defined()) gr = at::empty_like(param);
-    return gr;
-  };
-  nets::gemm_out(grad_of(head->weight), g.t(), h);
-  at::sum_out(grad_of(head->bias), g, {0});
-  at::Tensor gh = nets::mm(g, head->weight);
-  for (size_t k = layers.size(); k-- > 0;) {
-    at::Tensor gz = gh.mul_(dact[k]);
-    nets::gemm_out(grad_of(layers[k]->weight), gz.t(), inputs[k]);
-    at::sum_out(grad_of(layers[k]->bias), gz, {0});
-    if (k > 0) gh = nets::mm(gz, layers[k]->weight);
-  }
+  nets::mlp_backward_to_grads(mlp, pass,
+                              diff.mul_(2.0 / static_cast<double>(x.size(0))).unsqueeze(1));
   step_optimizer(optim);
   return loss;
 }

@@ -284,14 +284,10 @@ Metrics Sac::update_analytic(const TransitionBatch& batch, const at::Tensor& r,
       const nets::MlpPass& pass = j == 0 ? q1_pass : q2_pass;
       const at::Tensor diff = pass.out.view({1, b}) - yk;
       losses[j] = diff.square().mean().item<double>();
-      const at::Tensor g = diff.sum(0).mul_(2.0 / static_cast<double>(rows)).unsqueeze(1);
-      std::vector<at::Tensor> grads;
-      for (const auto& p : net.parameters()) grads.push_back(p.mutable_grad());
-      nets::mlp_backward(net, pass, g, &grads, false);
-      auto params = net.parameters();
-      for (size_t i = 0; i < params.size(); ++i) params[i].mutable_grad() = grads[i];
+      nets::mlp_backward_to_grads(net, pass,
+                                  diff.sum(0).mul_(2.0 / static_cast<double>(rows)).unsqueeze(1));
       // this net's share of the critic optimiser's step (the two shares are independent)
-      nets::adam_step(*critic_optim_, params);
+      nets::adam_step(*critic_optim_, net.parameters());
     };
   };
   nets::adam_prepare(*critic_optim_);  // the two tasks below only look their states up

@@ -343,7 +343,7 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
   const auto mode = config_.analytic_gradients ? GaussianFisher::Mode::kAnalytic
                                                : GaussianFisher::Mode::kAutograd;
   GaussianFisher fisher(*policy_, obs, config_.damping, config_.fisher_damping_bug, mode);
-  if (mode == GaussianFisher::Mode::kAnalytic) fisher.set_row_chunks(kFisherChunks, pool_.get());
+  fisher.set_row_chunks(kFisherChunks, pool_.get());
   nets::GaussianParams old;
   at::Tensor old_lp, loss_grad;
   double loss0 = 0.0;
@@ -389,9 +389,7 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
     sub_fisher =
         std::make_unique<GaussianFisher>(*policy_, obs.slice(0, 0, n, config_.fisher_stride),
                                          config_.damping, config_.fisher_damping_bug, mode, n);
-    if (mode == GaussianFisher::Mode::kAnalytic) {
-      sub_fisher->set_row_chunks(kFisherChunks, pool_.get());
-    }
+    sub_fisher->set_row_chunks(kFisherChunks, pool_.get());
   }
   const GaussianFisher& fvp = sub_fisher ? *sub_fisher : fisher;
   const at::Tensor neg_grad = -loss_grad;

@@ -118,7 +118,7 @@ class GaussianFisher {
   int64_t num_params() const { return num_params_; }
   /// analytic mode: J^T M J v summed over `chunks` contiguous row blocks (fixed order, so the
   /// result does not depend on `pool`), the blocks run as tasks of `pool` when given (TRPO's
-  /// update threads). Default: one block, inline.
+  /// update threads). Default: one block, inline. The autograd mode ignores it.
   void set_row_chunks(int chunks, TaskPool* pool = nullptr);
 
   // analytic mode only: products with the Jacobian J of the [N, d_a] mean
