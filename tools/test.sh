@@ -30,5 +30,4 @@ tools/build.sh
 # the include rules of docs/architecture.md (layers, torch-free envs/, no <torch/torch.h> in headers)
 tools/check_layers.sh
 cd build
-# label fuzz (the HDF5 fuzz pass) is left out: libhdf5 still crashes on some mutated files
-ctest --output-on-failure --parallel "$(nproc)" --timeout 1500 -LE '^fuzz$' "${labels[@]}"
+ctest --output-on-failure --parallel "$(nproc)" --timeout 1500 "${labels[@]}"

@@ -137,14 +137,23 @@ void validate_demo_data(const DemoData& data, const std::string& path, int obs_d
   validate_impl(data, path, obs_dim, act_dim, env_id.empty() ? "" : "env '" + env_id + "'");
 }
 
+static DemoFile read_demo_file_in_process(const std::string& path);
+
 DemoFile read_demo_file(const std::string& path) {
+  // a corrupt file that crashes or hangs libhdf5 does so in a child, and becomes an error here
+  hdf5::survive_in_child(path, [&] { (void)read_demo_file_in_process(path); });
+  return read_demo_file_in_process(path);
+}
+
+static DemoFile read_demo_file_in_process(const std::string& path) {
   std::error_code ec;
   VILD_CHECK(fs::exists(path, ec), path,
              ": no such demonstration file; check the path (expected an HDF5 .h5 file)");
   VILD_CHECK(!fs::is_directory(path, ec), path,
              ": is a directory, expected an HDF5 file (pass it to Demonstrations::load)");
   if (::access(path.c_str(), R_OK) != 0 && (errno == EACCES || errno == EPERM))  // not "not HDF5"
-    throw Error(path + ": permission denied (" + std::strerror(errno) + "); make the file readable (chmod a+r)");
+    throw Error(path + ": permission denied (" + std::strerror(errno) +
+                "); make the file readable (chmod a+r)");
   VILD_CHECK(hdf5::is_hdf5_file(path), path,
              ": not an HDF5 file (no HDF5 signature: empty, truncated or another format); ",
              kRecreateHint);
@@ -265,8 +274,12 @@ Demonstrations Demonstrations::load(const std::vector<std::string>& inputs,
                                     const DemoLoadOptions& options) {
   VILD_CHECK(!inputs.empty(),
              "no demonstration inputs given; pass .h5 files, directories or glob patterns");
+  const std::vector<std::string> paths = expand_demo_inputs(inputs);
+  // as read_demo_file, with one child for all files
+  hdf5::survive_in_child(paths,
+                         [](const std::string& path) { (void)read_demo_file_in_process(path); });
   std::vector<DemoFile> files;
-  for (const std::string& path : expand_demo_inputs(inputs)) files.push_back(read_demo_file(path));
+  for (const std::string& path : paths) files.push_back(read_demo_file_in_process(path));
   return from_files(std::move(files), options);
 }
 
@@ -287,7 +300,8 @@ Demonstrations Demonstrations::from_files(std::vector<DemoFile> files,
       bool na = std::isnan(la), nb = std::isnan(lb);
       if (na != nb) return nb;  // known levels first
       if (!na && la != lb) return la < lb;
-      std::string ba = fs::path(a.path).filename().string(), bb = fs::path(b.path).filename().string();
+      std::string ba = fs::path(a.path).filename().string(),
+                  bb = fs::path(b.path).filename().string();
       if (ba != bb) return ba < bb;
       return a.path < b.path;
     });

@@ -41,7 +41,7 @@ class DemoTest : public ::testing::Test {
 
 // a small data set: episodes of the given lengths, values that identify row and column
 inline DemoData make_data(const std::vector<int>& episode_lengths, int obs_dim = 3, int act_dim = 2,
-                   float offset = 0.0f) {
+                          float offset = 0.0f) {
   DemoData d;
   d.obs_dim = obs_dim;
   d.act_dim = act_dim;
@@ -68,6 +68,8 @@ struct RawFile {
   std::vector<double> rewards;
   std::string skip_key;
   std::string source_path = "TRAJ_crowd/some_expert.p";
+  bool vlen_source_path = false;  // a variable-length string in the global heap, as in the
+                                  // authors' files, instead of h5py's fixed-length bytes
 };
 
 inline RawFile raw_from(const DemoData& d) {
@@ -98,14 +100,18 @@ inline void write_raw(const std::string& path, const RawFile& r) {
   put("expert_actions", r.actions_dims, H5T_IEEE_F64LE, r.actions.data());
   put("expert_masks", {static_cast<hsize_t>(r.masks.size())}, H5T_STD_I32LE, r.masks.data());
   put("expert_rewards", {static_cast<hsize_t>(r.rewards.size())}, H5T_IEEE_F64LE, r.rewards.data());
-  // h5py-style fixed-length bytes scalar
+  // h5py-style fixed-length bytes scalar, or a variable-length string
   hid_t str = H5Tcopy(H5T_C_S1);
-  H5Tset_size(str, r.source_path.size());
+  H5Tset_size(str, r.vlen_source_path ? H5T_VARIABLE : r.source_path.size());
   H5Tset_strpad(str, H5T_STR_NULLPAD);
   hid_t scalar = H5Screate(H5S_SCALAR);
   hid_t ds =
       H5Dcreate2(file, "expert_source_path", str, scalar, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  H5Dwrite(ds, str, H5S_ALL, H5S_ALL, H5P_DEFAULT, r.source_path.data());
+  const char* text = r.source_path.c_str();
+  if (r.vlen_source_path)
+    H5Dwrite(ds, str, H5S_ALL, H5S_ALL, H5P_DEFAULT, &text);
+  else
+    H5Dwrite(ds, str, H5S_ALL, H5S_ALL, H5P_DEFAULT, r.source_path.data());
   H5Dclose(ds);
   H5Sclose(scalar);
   H5Tclose(str);

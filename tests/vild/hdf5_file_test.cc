@@ -4,9 +4,14 @@
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <signal.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cstdint>
+#include <cstring>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -125,6 +130,119 @@ TEST_F(DemoTest, Hdf5WriteErrors) {
   expect_error([&] { w.attr_i64("seed", 2); }, {"twice.h5", "cannot write attribute 'seed'"});
   w.close();
   EXPECT_TRUE(hdf5::is_hdf5_file(path("twice.h5")));
+}
+
+// the file's bytes, and writing them back
+std::string file_bytes(const std::string& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+void put_bytes(const std::string& file, const std::string& bytes) {
+  std::ofstream(file, std::ios::binary | std::ios::trunc) << bytes;
+}
+std::string le64(uint64_t v) {
+  std::string b(8, '\0');
+  for (int i = 0; i < 8; ++i) b[static_cast<size_t>(i)] = static_cast<char>(v >> (8 * i));
+  return b;
+}
+
+TEST_F(DemoTest, Hdf5CorruptShapeIsAnErrorNotAnAllocation) {
+  // a dataspace claiming 2^40 rows: libhdf5 opens the dataset; the values would need 24 TiB
+  RawFile raw = raw_from(make_data({7}));
+  write_raw(path("shape.h5"), raw);
+  std::string b = file_bytes(path("shape.h5"));
+  const std::string dims = le64(7) + le64(3);  // expert_states [7, 3] in its dataspace message
+  const size_t at = b.find(dims);
+  ASSERT_NE(at, std::string::npos);
+  b.replace(at, 8, le64(uint64_t{1} << 40));
+  put_bytes(path("shape.h5"), b);
+  const hdf5::ReadFile r(path("shape.h5"));
+  expect_error(
+      [&] { r.read_numeric("expert_states"); },
+      {"shape.h5", "'expert_states' declares the shape [1099511627776, 3]", "can hold", "corrupt"});
+}
+
+TEST_F(DemoTest, Hdf5VariableLengthStringHeapIsCheckedBeforeReading) {
+  RawFile raw = raw_from(make_data({2}));
+  raw.vlen_source_path = true;
+  write_raw(path("vlen.h5"), raw);
+  {
+    const hdf5::ReadFile r(path("vlen.h5"));
+    std::string text;
+    EXPECT_TRUE(r.read_string("expert_source_path", &text));
+    EXPECT_EQ(text, raw.source_path);
+  }
+  const std::string good = file_bytes(path("vlen.h5"));
+  const size_t heap = good.find("GCOL");
+  ASSERT_NE(heap, std::string::npos);
+  // collection header: "GCOL", version, 3 reserved, 8-byte size; object 1: 2-byte index,
+  // 2-byte refcount, 4 reserved, 8-byte size, data; then the free-space object (index 0)
+  const size_t object = heap + 16;
+  ASSERT_EQ(good[object], 1);
+  const uint64_t length = raw.source_path.size();
+  ASSERT_EQ(good.substr(object + 8, 8), le64(length));
+  auto corrupt = [&](size_t at, const std::string& bytes, const std::vector<std::string>& parts) {
+    std::string b = good;
+    b.replace(at, bytes.size(), bytes);
+    put_bytes(path("vlen.h5"), b);
+    const hdf5::ReadFile r(path("vlen.h5"));
+    std::string text;
+    std::vector<std::string> all = {"vlen.h5", "cannot read the string 'expert_source_path'"};
+    all.insert(all.end(), parts.begin(), parts.end());
+    expect_error([&] { r.read_string("expert_source_path", &text); }, all);
+  };
+  // an object size past the collection (libhdf5 read past its buffer: SIGSEGV in H5HG_read)
+  corrupt(object + 8, le64(~uint64_t{0} >> 8), {"heap object 1", "do not fit in the collection"});
+  // a zero-sized free-space object (libhdf5 looped forever decoding the collection)
+  const size_t free_space = object + 16 + ((length + 7) & ~size_t{7});
+  ASSERT_EQ(good[free_space], 0);
+  corrupt(free_space + 8, le64(0), {"heap object 0", "claims 0 bytes"});
+  // a collection larger than the file, a heap address outside it, a missing object index
+  corrupt(heap + 8, le64(1 << 30), {"heap collection claims 1073741824 bytes"});
+  corrupt(heap, "GCOX", {"does not point at a heap collection"});
+  corrupt(object, std::string("\x05\x00", 2), {"heap object 1 is not in its collection"});
+  // a string longer than its object: the element (4-byte length, heap address, index)
+  std::string element(4, '\0');
+  for (int i = 0; i < 4; ++i)
+    element[static_cast<size_t>(i)] = static_cast<char>(length >> (8 * i));
+  element += le64(heap);
+  const size_t at = good.find(element);
+  ASSERT_NE(at, std::string::npos);
+  corrupt(at, std::string(1, static_cast<char>(length + 9)),
+          {"length " + std::to_string(length + 9), "exceeds its heap object's"});
+}
+
+TEST(Hdf5SurviveInChild, ACrashOrHangInTheChildBecomesAnError) {
+  const std::string file = "some/file.h5";
+  // a crash: the message names the file and the signal
+  try {
+    hdf5::survive_in_child(file, [] { ::raise(SIGSEGV); });
+    ADD_FAILURE() << "no error for a crashing read";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("some/file.h5: libhdf5 crashed reading the file"),
+              std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("Segmentation fault"), std::string::npos) << e.what();
+  }
+  // a hang: killed at the timeout
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    hdf5::survive_in_child(
+        file, [] { ::pause(); }, 1);
+    ADD_FAILURE() << "no error for a read that hangs";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("did not finish reading the file within 1 s"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(5));
+  // a read that throws or returns: the parent goes on (and meets the error itself); a child
+  // stopped from outside is not the file's fault
+  EXPECT_NO_THROW(hdf5::survive_in_child(file, [] { throw Error("corrupt"); }));
+  EXPECT_NO_THROW(hdf5::survive_in_child(file, [] {}));
+  EXPECT_NO_THROW(hdf5::survive_in_child(file, [] { ::raise(SIGTERM); }));
 }
 
 }  // namespace
