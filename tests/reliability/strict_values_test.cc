@@ -1,12 +1,13 @@
 // strict command-line values (tools/cli/strict_values.h) and usage exit codes
-#include <CLI/CLI.hpp>
+#include "tools/cli/strict_values.h"
 
 #include <gtest/gtest.h>
+
+#include <CLI/CLI.hpp>
 
 #include "tests/reliability/test_support.h"
 #include "tests/tools/test_util.h"
 #include "tools/cli/cli.h"
-#include "tools/cli/strict_values.h"
 
 namespace vild::cli {
 namespace {
@@ -20,7 +21,8 @@ TEST(StrictValues, IntegerTextIsCheckedBeforeConversion) {
             "9223372036854775808 is out of range; accepted: 0 to 9223372036854775807");
   EXPECT_EQ(check_integer_text("-1", 0, INT64_MAX),
             "-1 is out of range; accepted: 0 to 9223372036854775807");
-  EXPECT_EQ(check_integer_text("100000000", 1, 4096), "100000000 is out of range; accepted: 1 to 4096");
+  EXPECT_EQ(check_integer_text("100000000", 1, 4096),
+            "100000000 is out of range; accepted: 1 to 4096");
   EXPECT_NE(check_integer_text("1e3", 0, 10), "");
   EXPECT_NE(check_integer_text("", 0, 10), "");
   EXPECT_NE(check_integer_text("12abc", 0, 100), "");
@@ -84,7 +86,9 @@ TEST(StrictValues, OptionFilesNameFileLineAndKey) {
     check_option_file(bad, &app, "--config");
     FAIL();
   } catch (const UsageError& e) {
-    EXPECT_NE(std::string(e.what()).find(bad + ":3: key 'stepz' is not an option"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(bad + ":3: key 'stepz' is not an option"),
+              std::string::npos)
+        << e.what();
   }
   try {
     check_option_file(dir, &app, "--config");
@@ -114,7 +118,8 @@ TEST(StrictValues, VildRejectsBadValuesWithExitCode2) {
       {"--config " + dir, "not a regular file"},
   };
   for (const auto& c : cases) {
-    const auto r = test::run_vild("train --env Pendulum-v0 --quiet --out " + dir + "/run " + c.args);
+    const auto r =
+        test::run_vild("train --env Pendulum-v0 --quiet --out " + dir + "/run " + c.args);
     EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.args << "\n" << r.output;
     EXPECT_LT(r.output.size(), 400u) << c.args << "\n" << r.output;
@@ -124,9 +129,39 @@ TEST(StrictValues, VildRejectsBadValuesWithExitCode2) {
   const auto r = test::run_vild("train --quiet --out " + dir + "/run2 --config " + toml);
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find(toml + ":2: key 'steps'"), std::string::npos) << r.output;
+  // a --config file's options that do not apply are errors naming the file, line and key, as on
+  // the command line; a TOML section is the options' prefix; a run's own config.toml (every option
+  // listed, the others at their defaults) stays usable
+  struct FileCase {
+    std::string text, expect;
+  };
+  const std::vector<FileCase> file_cases = {
+      {"algo = \"ppo\"\n\n[sac]\ntau = 0.1\n", ":5: key 'sac.tau' applies to --algo sac only"},
+      {"algo = \"ppo\"\nis = \"full\"\n", ":3: key 'is' applies to --method vild only"},
+      {"algo = \"sac\"\nsac.batch-size = 32\nppo.epochs = 3\n",
+       ":4: key 'ppo.epochs' applies to --algo ppo only"},
+  };
+  for (const auto& c : file_cases) {
+    test::spit(toml, "env = \"Pendulum-v0\"\n" + c.text);
+    const auto f = test::run_vild("train --quiet --out " + dir + "/run3 --config " + toml);
+    EXPECT_EQ(f.exit_code, 2) << c.text << "\n" << f.output;
+    EXPECT_NE(f.output.find(toml + c.expect), std::string::npos) << c.text << "\n" << f.output;
+  }
+  test::spit(toml,
+             "env = \"Pendulum-v0\"\nsteps = 40\neval-every = 20\n\n[sac]\nrandom-steps = 20\ntau "
+             "= 0.25\n");
+  const auto ok = test::run_vild("train --quiet --out " + dir + "/run4 --config " + toml);
+  ASSERT_EQ(ok.exit_code, 0) << ok.output;
+  const std::string written = test::slurp(dir + "/run4/config.toml");
+  EXPECT_NE(written.find("sac.tau=0.25"), std::string::npos) << written;
+  EXPECT_NE(written.find("ppo.epochs="), std::string::npos) << "config.toml lists every option";
+  const auto again =
+      test::run_vild("train --quiet --out " + dir + "/run5 --config " + dir + "/run4/config.toml");
+  EXPECT_EQ(again.exit_code, 0) << again.output;
   const auto unknown = test::run_vild("train --env Pendulum-v0 --no-such-flag 3");
   EXPECT_EQ(unknown.exit_code, 2) << unknown.output;
-  EXPECT_FALSE(std::filesystem::exists(dir + "/run")) << "a rejected command must not create its run directory";
+  EXPECT_FALSE(std::filesystem::exists(dir + "/run"))
+      << "a rejected command must not create its run directory";
 }
 
 }  // namespace

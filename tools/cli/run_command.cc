@@ -1,13 +1,13 @@
 #include "tools/cli/run_command.h"
 
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <map>
 #include <sstream>
-
-#include <CLI/CLI.hpp>
-#include <fmt/format.h>
 
 #include "envs/registry.h"
 #include "tools/cli/cli.h"
@@ -32,10 +32,19 @@ class RunConfigFormat : public CLI::ConfigBase {
     const CLI::App* target = parsed.empty() ? root_ : parsed.front();
     std::vector<CLI::ConfigItem> out_items;
     for (auto& item : CLI::ConfigBase::from_config(input)) {
-      // an empty value is an option without a default left unset (config_to_str writes il.hidden="")
+      // an empty value is an option without a default left unset (config_to_str writes
+      // il.hidden="")
       if (std::all_of(item.inputs.begin(), item.inputs.end(),
                       [](const std::string& v) { return v.empty(); }))
         continue;
+      // a TOML section is the options' prefix: [sac] tau = 0.01 is --sac.tau (the
+      // "parents" CLI11 sees are the subcommand alone)
+      if (!item.parents.empty()) {
+        std::string prefix;
+        for (const auto& p : item.parents) prefix += p + ".";
+        item.name = prefix + item.name;
+        item.parents.clear();
+      }
       // config_to_str writes a list of numbers as one string ("100 100"); text lists (--demos)
       // are written as TOML arrays and stay whole
       const CLI::Option* opt = target->get_option_no_throw("--" + item.name);
@@ -71,46 +80,54 @@ void add_config_option(CLI::App& root) {
 
 void add_run_options(CLI::App& cmd, RunOptions& o, RunConfig& l, bool supervised) {
   const std::string unit = supervised ? "gradient steps" : "env steps";
-  cmd.add_option("--env", l.env_id,
-                 supervised ? "Gym id of the evaluation env (see `vild envs`)" : "Gym id (see `vild envs`)")
+  cmd.add_option(
+         "--env", l.env_id,
+         supervised ? "Gym id of the evaluation env (see `vild envs`)" : "Gym id (see `vild envs`)")
       ->required();
   cmd.add_option("--seed", l.seed, "Seed (the paper runs seeds 1..5)")->capture_default_str();
-  cmd.add_option("--out", o.out, "Run directory (config.toml, progress.csv, summary.json, checkpoints/)");
-  cmd.add_option("--resume", o.resume, "Continue the run in this directory from its latest checkpoint");
-  auto* demos = cmd.add_option("--demos", o.demos, "Demonstration files, directories or glob patterns (HDF5)");
+  cmd.add_option("--out", o.out,
+                 "Run directory (config.toml, progress.csv, summary.json, checkpoints/)");
+  cmd.add_option("--resume", o.resume,
+                 "Continue the run in this directory from its latest checkpoint");
+  auto* demos = cmd.add_option("--demos", o.demos,
+                               "Demonstration files, directories or glob patterns (HDF5)");
   if (supervised) demos->required();
   cmd.add_flag("--demo-per-episode", o.demo_per_episode,
                "Every demonstration episode is its own demonstrator (default: one per file)");
-  auto* eval_every = cmd.add_option(
-      "--eval-every", l.eval_every,
-      supervised ? "Evaluate every E gradient steps (before that step's update)"
-                 : "Evaluate every E env steps (0: steps / 1000)");
+  auto* eval_every =
+      cmd.add_option("--eval-every", l.eval_every,
+                     supervised ? "Evaluate every E gradient steps (before that step's update)"
+                                : "Evaluate every E env steps (0: steps / 1000)");
   if (supervised)
     eval_every->check(CLI::PositiveNumber)->capture_default_str();
   else
     eval_every->check(CLI::NonNegativeNumber)->capture_default_str();
-  cmd.add_option("--eval-episodes", l.eval_episodes,
-                 supervised ? "Greedy test episodes per evaluation" : "Greedy episodes per evaluation")
+  cmd.add_option(
+         "--eval-episodes", l.eval_episodes,
+         supervised ? "Greedy test episodes per evaluation" : "Greedy episodes per evaluation")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd.add_option("--final-window", l.final_window, "Final score = mean of the last W evaluations")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd.add_option("--checkpoint-every", l.checkpoint_every, "Checkpoint every C " + unit + " (0: 10 E)")
+  cmd.add_option("--checkpoint-every", l.checkpoint_every,
+                 "Checkpoint every C " + unit + " (0: 10 E)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd.add_option("--checkpoint-interval-s", l.checkpoint_min_interval_s,
-                 "At most one checkpoint per this many wall seconds (the final one is always written)")
+  cmd.add_option(
+         "--checkpoint-interval-s", l.checkpoint_min_interval_s,
+         "At most one checkpoint per this many wall seconds (the final one is always written)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd.add_option("--threads", l.threads, supervised ? "Evaluation env pool threads" : "Env pool threads")
+  cmd.add_option("--threads", l.threads,
+                 supervised ? "Evaluation env pool threads" : "Env pool threads")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   cmd.add_option("--async-eval", l.async_eval,
                  "Evaluate on a second thread while training goes on (same returns): auto (when "
                  "--threads >= 2), on or off")
-      ->transform(CLI::CheckedTransformer(std::map<std::string, int>{{"auto", -1}, {"on", 1}, {"off", 0}},
-                                          CLI::ignore_case))
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, int>{{"auto", -1}, {"on", 1}, {"off", 0}}, CLI::ignore_case))
       ->default_str("auto");
   cmd.add_option("--torch-threads", o.torch_threads, "Torch intra-op threads (0: all cores)")
       ->check(CLI::NonNegativeNumber)
@@ -182,11 +199,12 @@ void run_command(CLI::App& cmd, RunOptions& o, RunConfig& loop, bool load_demos,
                                run.demos.num_demonstrators(), run.demos.rows(), o.demos.size());
   }
   const TrainSummary sum = build(run);
-  std::cout << fmt::format("{} seed {}: final score {:.2f} (mean of the last {} evaluations{}), "
-                           "{} steps in {:.1f} s; run directory {}\n",
-                           label, loop.seed, sum.final_score,
-                           std::min<size_t>(sum.evals.size(), static_cast<size_t>(loop.final_window)),
-                           note, sum.steps, sum.wall_s, o.out);
+  std::cout << fmt::format(
+      "{} seed {}: final score {:.2f} (mean of the last {} evaluations{}), "
+      "{} steps in {:.1f} s; run directory {}\n",
+      label, loop.seed, sum.final_score,
+      std::min<size_t>(sum.evals.size(), static_cast<size_t>(loop.final_window)), note, sum.steps,
+      sum.wall_s, o.out);
 }
 
 }  // namespace vild::cli

@@ -1,7 +1,7 @@
 #include "tools/cli/strict_values.h"
 
 #include <CLI/CLI.hpp>
-
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -12,6 +12,8 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
+#include <string>
 
 #include "algorithms/il/factory.h"
 #include "tools/cli/cli.h"
@@ -105,9 +107,9 @@ void apply_strict_values(CLI::App& cmd) {
     if (!opt) continue;
     deactivate_validators(*opt);  // CLI11's POSITIVE / NONNEGATIVE ranges (a 300-digit bound)
     const int64_t lo = r.min, hi = r.max;
-    opt->check(CLI::Validator(
-        [lo, hi](std::string& v) { return check_integer_text(v, lo, hi); },
-        "INT in " + std::to_string(lo) + ".." + std::to_string(hi), "STRICT_INT"));
+    opt->check(CLI::Validator([lo, hi](std::string& v) { return check_integer_text(v, lo, hi); },
+                              "INT in " + std::to_string(lo) + ".." + std::to_string(hi),
+                              "STRICT_INT"));
   }
   // real-valued options with a lower bound only: the bound in plain words
   for (const char* name : {"--checkpoint-interval-s"}) {
@@ -143,22 +145,24 @@ bool valid_value(const std::string& v) {
 bool valid_key(const std::string& k) {
   if (k.empty()) return false;
   for (char c : k)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.')) return false;
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
+      return false;
   return k.front() != '.' && k.back() != '.';
 }
 
 // key -> value of the file (after the syntax check), sections folded into dotted keys
 std::map<std::string, std::string> read_option_file(const std::string& path, const CLI::App* cmd,
-                                                    const std::string& flag) {
+                                                    const std::string& flag,
+                                                    std::map<std::string, int>* lines = nullptr) {
   std::error_code ec;
   if (!fs::exists(path, ec))
     throw UsageError(flag + ": '" + path + "' does not exist (expected a TOML file of options)");
   if (!fs::is_regular_file(path, ec))
-    throw UsageError(flag + ": '" + path + "' is not a regular file (expected a TOML file of options" +
-                     (fs::is_directory(path, ec) ? "; for a run directory use --resume DIR)" : ")"));
+    throw UsageError(
+        flag + ": '" + path + "' is not a regular file (expected a TOML file of options" +
+        (fs::is_directory(path, ec) ? "; for a run directory use --resume DIR)" : ")"));
   std::ifstream in(path);
-  if (!in.good())
-    throw UsageError(flag + ": cannot read '" + path + "': " + std::strerror(errno));
+  if (!in.good()) throw UsageError(flag + ": cannot read '" + path + "': " + std::strerror(errno));
   std::map<std::string, std::string> out;
   std::string line, section;
   for (int n = 1; std::getline(in, line); ++n) {
@@ -168,18 +172,19 @@ std::map<std::string, std::string> read_option_file(const std::string& path, con
     if (t[0] == '[') {
       const bool dbl = starts_with(t, "[[");
       const std::string close = dbl ? "]]" : "]";
-      if (t.size() < close.size() * 2 + 1 || t.compare(t.size() - close.size(), close.size(), close) != 0)
+      if (t.size() < close.size() * 2 + 1 ||
+          t.compare(t.size() - close.size(), close.size(), close) != 0)
         throw UsageError(where + "malformed section header '" + t + "' (expected [name])");
       section = trim(t.substr(close.size(), t.size() - 2 * close.size()));
-      if (!valid_key(section))
-        throw UsageError(where + "malformed section name '" + section + "'");
+      if (!valid_key(section)) throw UsageError(where + "malformed section name '" + section + "'");
       continue;
     }
     const auto eq = t.find('=');
     if (eq == std::string::npos)
       throw UsageError(where + "expected 'key = value', got '" + t + "'");
     std::string key = trim(t.substr(0, eq));
-    if (key.size() >= 2 && key.front() == '"' && key.back() == '"') key = key.substr(1, key.size() - 2);
+    if (key.size() >= 2 && key.front() == '"' && key.back() == '"')
+      key = key.substr(1, key.size() - 2);
     std::string value = trim(t.substr(eq + 1));
     // a trailing comment after a complete value
     if (!value.empty() && value[0] != '"' && value[0] != '\'') {
@@ -195,6 +200,7 @@ std::map<std::string, std::string> read_option_file(const std::string& path, con
       throw UsageError(where + "key '" + full + "' is not an option of `vild " + cmd->get_name() +
                        "` (see `vild " + cmd->get_name() + " --help`)");
     out[full] = value;
+    if (lines) (*lines)[full] = n;
   }
   return out;
 }
@@ -203,6 +209,28 @@ std::string unquote(std::string v) {
   if (v.size() >= 2 && (v.front() == '"' || v.front() == '\'') && v.back() == v.front())
     return v.substr(1, v.size() - 2);
   return v;
+}
+
+// the same option value written two ways: "0.10" and "0.1", "100 100" and "[100, 100]"
+bool same_value(const std::string& a, const std::string& b) {
+  auto words = [](std::string v) {
+    for (char& c : v)
+      if (c == '[' || c == ']' || c == ',' || c == '"' || c == '\'') c = ' ';
+    std::vector<std::string> w;
+    std::istringstream in(v);
+    for (std::string x; in >> x;) w.push_back(x);
+    return w;
+  };
+  const auto wa = words(a), wb = words(b);
+  if (wa.size() != wb.size()) return false;
+  for (size_t i = 0; i < wa.size(); ++i) {
+    auto boolean = [](const std::string& w) { return w == "false" ? "0" : w == "true" ? "1" : w; };
+    if (boolean(wa[i]) == boolean(wb[i])) continue;
+    char *ea = nullptr, *eb = nullptr;
+    const double x = std::strtod(wa[i].c_str(), &ea), y = std::strtod(wb[i].c_str(), &eb);
+    if (*ea != '\0' || *eb != '\0' || x != y) return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -229,7 +257,8 @@ void check_train_command_line(const CLI::App& app, const std::vector<std::string
     const auto eq = a.find('=');
     const std::string name = a.substr(2, eq == std::string::npos ? std::string::npos : eq - 2);
     const bool inline_value = eq != std::string::npos;
-    const std::string value = inline_value ? a.substr(eq + 1) : (i + 1 < args.size() ? args[i + 1] : "");
+    const std::string value =
+        inline_value ? a.substr(eq + 1) : (i + 1 < args.size() ? args[i + 1] : "");
     if (name == "config") config = value;
     if (name == "resume") resume = value;
     if (name == "algo") algo = value;
@@ -237,8 +266,9 @@ void check_train_command_line(const CLI::App& app, const std::vector<std::string
     given.push_back(name);
   }
   std::map<std::string, std::string> file;
+  std::map<std::string, int> file_lines;
   if (!config.empty()) {
-    file = read_option_file(config, cmd, "--config");
+    file = read_option_file(config, cmd, "--config", &file_lines);
   } else if (!resume.empty() && fs::is_regular_file(resume + "/config.toml")) {
     file = read_option_file(resume + "/config.toml", nullptr, "--resume");
   }
@@ -257,24 +287,43 @@ void check_train_command_line(const CLI::App& app, const std::vector<std::string
   } else {
     for (const char* m : {"coteaching", "bcd", "bcnd"}) owner[m] = "--method " + std::string(m);
   }
+  // a --config file's keys count as given where the command line leaves them and their value
+  // differs from the default (a run's config.toml lists every option, the others at their defaults)
+  std::map<std::string, std::string> where;  // name -> "file:line: key 'name'" for file keys
+  for (const auto& [key, value] :
+       file_lines.empty() ? std::map<std::string, std::string>{} : file) {
+    if (std::find(given.begin(), given.end(), key) != given.end()) continue;
+    const CLI::Option* opt = cmd->get_option_no_throw("--" + key);
+    if (!opt) continue;
+    // an option without a default (a flag left unset is written "false")
+    const std::string v = unquote(value), fallback = opt->get_default_str();
+    if (fallback.empty() && (v.empty() || v == "false" || v == "0")) continue;
+    if (same_value(v, fallback)) continue;
+    given.push_back(key);
+    where[key] = config + ":" + std::to_string(file_lines[key]) + ": key '" + key + "'";
+  }
   const std::string chosen_algo = "--algo " + algo, chosen_method = "--method " + method;
   for (const auto& name : given) {
     std::string needs;
     const auto dot = name.find('.');
     if (dot != std::string::npos) {
       const auto it = owner.find(name.substr(0, dot));
-      if (it != owner.end() && it->second != chosen_algo && it->second != chosen_method) needs = it->second;
+      if (it != owner.end() && it->second != chosen_algo && it->second != chosen_method)
+        needs = it->second;
     }
     if (sub == "train") {
-      if (method == "rl" && (name == "demos" || name == "demo-per-episode" || starts_with(name, "il.")))
+      if (method == "rl" &&
+          (name == "demos" || name == "demo-per-episode" || starts_with(name, "il.")))
         needs = "an imitation --method (" + join(algo::il_methods(), ", ") + ")";
       if (method != "vild" && (name == "is" || name == "reward")) needs = "--method vild";
     }
     if (!needs.empty())
-      throw UsageError("--" + name + " applies to " + needs + " only, but this run uses " +
-                       (sub == "train" ? chosen_algo + " " + chosen_method : chosen_method) +
-                       "; drop the option or change " +
-                       (needs.rfind("--algo", 0) == 0 ? "--algo" : "--method"));
+      throw UsageError(
+          (where.count(name) ? where[name] : "--" + name) + " applies to " + needs +
+          " only, but this run uses " +
+          (sub == "train" ? chosen_algo + " " + chosen_method : chosen_method) +
+          (where.count(name) ? "; drop the key or change " : "; drop the option or change ") +
+          (needs.rfind("--algo", 0) == 0 ? "--algo" : "--method"));
   }
 }
 
