@@ -1,6 +1,7 @@
 #include "envs/thread_pool.h"
 
 #include <algorithm>
+#include <chrono>
 #include <stdexcept>
 #include <string>
 
@@ -11,6 +12,12 @@ namespace {
 // microseconds in training loops, so a short spin avoids the wake-up cost; on an oversubscribed
 // machine the sleep (and the dynamic claiming) keeps a descheduled thread from stalling the rest
 constexpr int kSpinIterations = 4000;
+
+// the caller measures both ways of running (kEpochRuns runs each: on the threads, then on the
+// caller alone) and keeps the faster for 1, 2, 4 ... kMaxExploitEpochs epochs while it keeps
+// winning, then measures again
+constexpr int kEpochRuns = 32;
+constexpr int kMaxExploitEpochs = 64;
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -104,15 +111,81 @@ void ThreadPool::worker_loop() {
   }
 }
 
+void ThreadPool::run_serial(int num_tasks, const std::function<void(int)>& fn) {
+  std::exception_ptr first;
+  for (int t = 0; t < num_tasks; ++t) {
+    try {
+      fn(t);
+    } catch (...) {
+      if (!first) first = std::current_exception();
+    }
+  }
+  if (first) std::rethrow_exception(first);
+}
+
+void ThreadPool::next_phase() {
+  epoch_runs_ = 0;
+  epoch_ns_ = 0;
+  epoch_tasks_ = 0;
+  switch (phase_) {
+    case Phase::kMeasureThreads:
+      phase_ = Phase::kMeasureCaller;
+      serial_ = true;
+      break;
+    case Phase::kMeasureCaller: {
+      const bool caller_wins = ns_per_task_[1] < ns_per_task_[0];
+      exploit_epochs_ =
+          caller_wins == serial_won_ ? std::min(2 * exploit_epochs_, kMaxExploitEpochs) : 1;
+      serial_won_ = caller_wins;
+      serial_ = caller_wins;
+      phase_ = Phase::kExploit;
+      exploit_left_ = exploit_epochs_ * kEpochRuns;
+      break;
+    }
+    case Phase::kExploit:
+      phase_ = Phase::kMeasureThreads;
+      serial_ = false;
+      break;
+  }
+}
+
 void ThreadPool::run(int num_tasks, const std::function<void(int)>& fn) {
   if (num_tasks <= 0) return;
-  if (num_tasks > kMaxTasksPerTicket) {  // more tasks than a ticket counts: in slices
-    for (int start = 0; start < num_tasks; start += kMaxTasksPerTicket) {
-      const std::function<void(int)> slice = [&fn, start](int t) { fn(start + t); };
-      run(std::min(kMaxTasksPerTicket, num_tasks - start), slice);
+  if (num_threads_ == 1 || num_tasks == 1) {
+    run_serial(num_tasks, fn);
+    return;
+  }
+  using Clock = std::chrono::steady_clock;
+  if (phase_ == Phase::kExploit) {
+    if (--exploit_left_ <= 0) next_phase();  // this run still goes the exploited way
+    if (phase_ != Phase::kExploit ? serial_won_ : serial_) {
+      run_serial(num_tasks, fn);
+    } else {
+      run_parallel(num_tasks, fn);
     }
     return;
   }
+  const auto t0 = Clock::now();
+  try {
+    if (serial_) {
+      run_serial(num_tasks, fn);
+    } else {
+      run_parallel(num_tasks, fn);
+    }
+  } catch (...) {
+    next_phase();  // a failed run measures nothing
+    throw;
+  }
+  epoch_ns_ += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+  epoch_tasks_ += num_tasks;
+  if (++epoch_runs_ == kEpochRuns) {
+    ns_per_task_[serial_ ? 1 : 0] =
+        static_cast<double>(epoch_ns_) / static_cast<double>(epoch_tasks_);
+    next_phase();
+  }
+}
+
+void ThreadPool::run_parallel(int num_tasks, const std::function<void(int)>& fn) {
   const uint32_t gen = (gen_of(ticket_.load(std::memory_order_relaxed)) + 1) & 0xffffffu;
   fn_.store(&fn, std::memory_order_relaxed);
   done_.store(0, std::memory_order_relaxed);

@@ -17,8 +17,14 @@ namespace vild::envs {
 /// scheduled (an oversubscribed machine: another busy process per core) holds nothing up: the
 /// caller runs every task nobody has claimed. Work that depends only on the task index therefore
 /// gives identical results whatever the thread count and whoever runs it. Idle workers and the
-/// waiting caller spin briefly, then sleep on a condition variable. The exception of the lowest
-/// failing task is rethrown on the caller's thread after every task has finished.
+/// waiting caller spin briefly, then sleep on a condition variable. A claimed task can still be
+/// held up when the OS preempts its thread mid-task (a timeslice is milliseconds), and tasks of a
+/// fraction of a microsecond (Pendulum) cost more to hand over than to run: so the caller
+/// measures, 32 runs each, the time per task on the threads and on the caller alone, keeps the
+/// faster for 32, 64, ... up to 2048 runs while it keeps winning, and measures again (on the
+/// caller alone, the workers sleep and leave the cores to other processes). The exception of the
+/// lowest failing task is rethrown on the caller's thread after every task has finished. Tasks
+/// must not wait for each other (a 1-thread pool, or runs on the caller alone, never finish).
 class ThreadPool {
  public:
   explicit ThreadPool(int num_threads);
@@ -33,6 +39,12 @@ class ThreadPool {
   void worker_loop();
   /// claims and runs tasks of generation `gen` until none is left
   void run_tasks(uint32_t gen);
+  /// every task on the caller, in order
+  void run_serial(int num_tasks, const std::function<void(int)>& fn);
+  /// the tasks claimed by the caller and the workers
+  void run_parallel(int num_tasks, const std::function<void(int)>& fn);
+  /// from one measurement (or exploitation) phase to the next
+  void next_phase();
 
   int num_threads_;
   std::vector<std::thread> workers_;
@@ -46,6 +58,17 @@ class ThreadPool {
   std::atomic<const std::function<void(int)>*> fn_{nullptr};
   std::atomic<bool> caller_sleeping_{false};
   int error_task_ = -1;  // under mutex_
+  // the caller's alone (run() is called from one thread at a time): which way runs are going
+  enum class Phase { kMeasureThreads, kMeasureCaller, kExploit };
+  Phase phase_ = Phase::kMeasureThreads;
+  bool serial_ = false;             // runs go on the caller alone
+  bool serial_won_ = false;         // the last measurement's winner
+  int epoch_runs_ = 0;              // runs of the current measurement
+  int64_t epoch_ns_ = 0;            // their wall time
+  int64_t epoch_tasks_ = 0;         // and tasks
+  double ns_per_task_[2] = {0, 0};  // last measured: on the threads, on the caller alone
+  int exploit_epochs_ = 1;          // length of the current exploitation, in measurement epochs
+  int exploit_left_ = 0;            // runs left in it
   std::exception_ptr error_;
 };
 

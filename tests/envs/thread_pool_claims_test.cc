@@ -1,13 +1,13 @@
 // envs::ThreadPool claims tasks dynamically: a thread that is busy (or not scheduled) holds no
 // task hostage, every task runs exactly once per run(), and exceptions are the lowest task's
+#include <gtest/gtest.h>
+
 #include <atomic>
 #include <chrono>
 #include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "envs/thread_pool.h"
 
@@ -18,8 +18,10 @@ TEST(ThreadPoolClaims, ABlockedThreadHoldsNoTaskHostage) {
   // task 0 waits until every other task is done: with tasks fixed to threads (t % threads) the
   // thread stuck in task 0 would own tasks 2, 4, ... and the run would never finish
   for (int threads : {2, 3}) {
-    ThreadPool tp(threads);
     for (int rep = 0; rep < 20; ++rep) {
+      // a fresh pool per run: a pool that measures its runs faster on the caller alone goes on
+      // it alone for a while, and this task 0 waits for the others
+      ThreadPool tp(threads);
       const int n = 9;
       std::atomic<int> others{0};
       bool timed_out = false;
@@ -37,8 +39,43 @@ TEST(ThreadPoolClaims, ABlockedThreadHoldsNoTaskHostage) {
           std::this_thread::yield();
         }
       });
-      ASSERT_FALSE(timed_out) << threads << " threads: the other tasks waited for the blocked thread";
+      ASSERT_FALSE(timed_out) << threads
+                              << " threads: the other tasks waited for the blocked thread";
     }
+  }
+}
+
+TEST(ThreadPoolClaims, AStragglingWorkerSendsTheRunsToTheCaller) {
+  // a worker's task takes 5 ms (as if the OS preempted it), the caller's 0.1 ms: after measuring
+  // 32 runs each way, the pool keeps the caller alone for the next 32 runs (at least)
+  ThreadPool tp(2);
+  const auto caller = std::this_thread::get_id();
+  auto busy = [](std::chrono::microseconds d) {
+    const auto end = std::chrono::steady_clock::now() + d;
+    while (std::chrono::steady_clock::now() < end) {
+    }
+  };
+  int runs_with_workers = 0;
+  for (int rep = 0; rep < 64; ++rep) {
+    std::atomic<int> worker_tasks{0};
+    tp.run(4, [&](int) {
+      if (std::this_thread::get_id() == caller) {
+        busy(std::chrono::microseconds(100));
+      } else {
+        worker_tasks.fetch_add(1);
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    });
+    runs_with_workers += worker_tasks.load() > 0;
+  }
+  ASSERT_GT(runs_with_workers, 0) << "the worker took no task while the threads were measured";
+  for (int rep = 0; rep < 32; ++rep) {
+    std::atomic<int> worker_tasks{0};
+    tp.run(4, [&](int) {
+      if (std::this_thread::get_id() != caller) worker_tasks.fetch_add(1);
+      busy(std::chrono::microseconds(100));
+    });
+    EXPECT_EQ(worker_tasks.load(), 0) << "run " << rep << " after the measurement";
   }
 }
 
