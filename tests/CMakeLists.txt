@@ -1,11 +1,12 @@
 # one gtest binary per area (linking libtorch is slow); envs_tests never links torch.
 # The `slow` label (cmake/VildTest.cmake): learning runs, SIGKILL/resume across processes,
-# anything over ~10 s on the build machine (measured with ctest's timings); the rest is `unit`.
+# anything over ~10 s on the build machine (measured with ctest's timings); the rest is `unit`,
+# which must stay under 3 minutes on 2 cores (tools/test.sh --fast).
 set(VILD_SLOW_envs "")
 set(VILD_SLOW_vild "")
 set(VILD_SLOW_nets "")
-set(VILD_SLOW_algorithms "VildTest.PosteriorAndNoiseUpdatesRecoverTheDemonstratorsNoise")
-set(VILD_SLOW_tools "VildCli.RunDirectoryHasCovarianceColumnsAndSummary:VildCli.ResumeContinuesExactly:VildCli.LearnsPendulumFromTheAuthorsData:VildCli.OnPolicy*:Baselines/IlMethods.*:InfoGailCli.*:IlMethodsSac.*:Train.ResumeAfterSigkillContinuesExactly:Train.OnPolicyResumeContinuesExactly:Train.AsyncEvaluationLogsTheSameRowsAndResumes:Train.SacImprovesPendulum:ExperimentRun.*")
+set(VILD_SLOW_algorithms "VildTest.PosteriorAndNoiseUpdatesRecoverTheDemonstratorsNoise:BcTest.CoteachingIgnoresOutliersThatBiasBc:BcTest.BcdPretrainsThenRanksTheDemonstratorsNoise:BcTest.BcFitsALinearExpert")
+set(VILD_SLOW_tools "VildCli.RunDirectoryHasCovarianceColumnsAndSummary:VildCli.ResumeContinuesExactly:VildCli.LearnsPendulumFromTheAuthorsData:VildCli.OnPolicy*:Baselines/IlMethods.*:InfoGailCli.*:IlMethodsSac.*:Train.ResumeAfterSigkillContinuesExactly:Train.OnPolicyResumeContinuesExactly:Train.AsyncEvaluationLogsTheSameRowsAndResumes:Train.SacImprovesPendulum:ExperimentRun.*:Train.WritesRunDirectoryFiles:*NoisyMethodsCli.*:BcndCli.*:BcCli.AsyncEvaluationLogsTheSameRowsAndResumes:BcCli.EvalAndExportOfEveryMethodAgreeWithDeploy:BcCli.EveryMethodWritesACompleteRunDirectory:BcCli.ResumeContinuesExactly:ExportOnPolicy.*:ExportTest.PythonTorchJitLoadMatchesCpp:ExportTest.DeployReturnsMatchEval:ExperimentRunOne.*:ExperimentStatus.*")
 
 file(GLOB ENV_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/envs/*_test.cc)
 vild_add_test(envs_tests SOURCES ${ENV_TESTS} LIBS vild_envs SLOW "${VILD_SLOW_envs}")
