@@ -21,12 +21,11 @@ RunLock::RunLock(const std::string& path, const std::string& what) {
   if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
     const int err = errno;
     ::close(fd);
-    if (err != EWOULDBLOCK)
-      throw Error("cannot lock '" + path + "': " + std::strerror(err));
+    if (err != EWOULDBLOCK) throw Error("cannot lock '" + path + "': " + std::strerror(err));
     const long pid = holder_pid(path);
     throw Error(what + " is in use by " +
-                (pid > 0 ? "process " + std::to_string(pid) : std::string("another process")) + " (" +
-                path + " is locked); wait for it to end or stop it first");
+                (pid > 0 ? "process " + std::to_string(pid) : std::string("another process")) +
+                " (" + path + " is locked); wait for it to end or stop it first");
   }
   // record our PID (the lock is ours: nobody else writes the file meanwhile)
   const std::string text = std::to_string(static_cast<long>(::getpid())) + "\n";
@@ -35,6 +34,28 @@ RunLock::RunLock(const std::string& path, const std::string& what) {
     (void)w;  // the PID is informative only; the lock holds without it
   }
   fd_ = fd;
+}
+
+RunLock RunLock::try_lock(const std::string& path, Mode mode) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  VILD_CHECK(fd >= 0, "cannot open the lock file '", path, "': ", std::strerror(errno),
+             " (is the directory writable?)");
+  RunLock lock;
+  if (::flock(fd, (mode == Mode::kShared ? LOCK_SH : LOCK_EX) | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd);
+    if (err != EWOULDBLOCK) throw Error("cannot lock '" + path + "': " + std::strerror(err));
+    return lock;
+  }
+  if (mode == Mode::kExclusive) {
+    const std::string text = std::to_string(static_cast<long>(::getpid())) + "\n";
+    if (::ftruncate(fd, 0) == 0) {
+      const ssize_t w = ::pwrite(fd, text.data(), text.size(), 0);
+      (void)w;
+    }
+  }
+  lock.fd_ = fd;
+  return lock;
 }
 
 RunLock::RunLock(RunLock&& o) noexcept : fd_(o.fd_) { o.fd_ = -1; }

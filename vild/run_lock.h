@@ -24,6 +24,13 @@ class RunLock {
   bool held() const { return fd_ >= 0; }
   void release();
 
+  /// without throwing on contention: an exclusive lock (the PID recorded, as above) or a shared
+  /// one (several holders, none exclusive: `vild experiment run-one` ranks beside each other,
+  /// refused while a local runner holds the exclusive lock); not held() when another process
+  /// holds a conflicting lock. Throws only when the file cannot be opened or locked at all.
+  enum class Mode { kExclusive, kShared };
+  static RunLock try_lock(const std::string& path, Mode mode);
+
   /// true if another process holds the lock on `path` (false when the file does not exist)
   static bool is_locked(const std::string& path);
   /// the PID recorded in `path`, -1 if none can be read

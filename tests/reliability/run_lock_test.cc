@@ -31,6 +31,24 @@ TEST(RunLock, SecondWriterIsRefusedNamingTheHolder) {
   EXPECT_TRUE(again.held());
 }
 
+TEST(RunLock, TryLockSharesOrExcludesWithoutThrowing) {
+  // the experiment runner's modes: run-one ranks share runner.lock, a local runner excludes them
+  const std::string path = test::fresh_dir("trylock") + "/runner.lock";
+  RunLock a = RunLock::try_lock(path, RunLock::Mode::kShared);
+  RunLock b = RunLock::try_lock(path, RunLock::Mode::kShared);
+  EXPECT_TRUE(a.held());
+  EXPECT_TRUE(b.held()) << "shared holders coexist";
+  EXPECT_FALSE(RunLock::try_lock(path, RunLock::Mode::kExclusive).held()) << "not while shared";
+  a.release();
+  b.release();
+  RunLock x = RunLock::try_lock(path, RunLock::Mode::kExclusive);
+  ASSERT_TRUE(x.held());
+  EXPECT_EQ(RunLock::holder_pid(path), static_cast<long>(::getpid()));
+  EXPECT_FALSE(RunLock::try_lock(path, RunLock::Mode::kShared).held()) << "not while exclusive";
+  EXPECT_FALSE(RunLock::try_lock(path, RunLock::Mode::kExclusive).held());
+  EXPECT_THROW(RunLock::try_lock("/no/such/dir/x.lock", RunLock::Mode::kShared), Error);
+}
+
 TEST(RunLock, AnotherProcessIsRefusedAndADeadHolderFreesTheLock) {
   const std::string dir = test::fresh_dir("lock2");
   int ready[2], go[2];

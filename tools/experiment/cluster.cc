@@ -1,8 +1,8 @@
 #include "tools/experiment/cluster.h"
 
 #include <fcntl.h>
+#include <fmt/format.h>
 #include <signal.h>
-#include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,13 +22,12 @@
 #include <sstream>
 #include <thread>
 
-#include <fmt/format.h>
-
 #include "tools/experiment/launch.h"
 #include "tools/experiment/run_files.h"
 #include "vild/error.h"
 #include "vild/logger.h"
 #include "vild/run_dir.h"
+#include "vild/run_lock.h"
 
 namespace fs = std::filesystem;
 
@@ -53,25 +52,6 @@ std::string host_name() {
 std::string attempt_path(const RunSpec& r) { return r.dir + "/attempt.json"; }
 
 std::string absolute(const std::string& p) { return fs::absolute(p).lexically_normal().string(); }
-
-/// flock on a file; fd < 0 when it could not be taken
-struct Flock {
-  int fd = -1;
-  Flock(const std::string& path, int how) {
-    fd = open(path.c_str(), O_RDWR | O_CREAT, 0644);
-    VILD_CHECK(fd >= 0, "cannot open the lock file ", path, " (is the directory writable?)");
-    if (flock(fd, how | LOCK_NB) != 0) {
-      close(fd);
-      fd = -1;
-    }
-  }
-  ~Flock() {
-    if (fd >= 0) close(fd);
-  }
-  Flock(const Flock&) = delete;
-  Flock& operator=(const Flock&) = delete;
-  bool held() const { return fd >= 0; }
-};
 
 /// runs a command (argv, no shell) and returns its exit code and standard output; -1 when it could
 /// not be started. Its stderr goes to /dev/null unless keep_stderr.
@@ -106,7 +86,8 @@ int capture(const std::vector<std::string>& cmd, std::string* out, bool keep_std
   std::string text;
   std::array<char, 4096> buf{};
   ssize_t n;
-  while ((n = read(fds[0], buf.data(), buf.size())) > 0) text.append(buf.data(), static_cast<size_t>(n));
+  while ((n = read(fds[0], buf.data(), buf.size())) > 0)
+    text.append(buf.data(), static_cast<size_t>(n));
   close(fds[0]);
   int st = 0;
   waitpid(pid, &st, 0);
@@ -149,8 +130,9 @@ std::string index_ranges(const std::vector<int>& sorted) {
   for (size_t i = 0; i < sorted.size();) {
     size_t j = i;
     while (j + 1 < sorted.size() && sorted[j + 1] == sorted[j] + 1) ++j;
-    s += (s.empty() ? "" : ",") + (j == i ? std::to_string(sorted[i])
-                                          : std::to_string(sorted[i]) + "-" + std::to_string(sorted[j]));
+    s += (s.empty() ? "" : ",") +
+         (j == i ? std::to_string(sorted[i])
+                 : std::to_string(sorted[i]) + "-" + std::to_string(sorted[j]));
     i = j + 1;
   }
   return s;
@@ -210,7 +192,8 @@ std::map<int, SlurmTask> sacct_tasks(const std::vector<std::string>& jobs) {
   std::string ids;
   for (const auto& j : jobs) ids += (ids.empty() ? "" : ",") + j;
   std::string text;
-  if (capture({"sacct", "-n", "-P", "-X", "-j", ids, "-o", "JobID,State,ExitCode"}, &text) != 0) return out;
+  if (capture({"sacct", "-n", "-P", "-X", "-j", ids, "-o", "JobID,State,ExitCode"}, &text) != 0)
+    return out;
   for (const auto& l : split_lines(text)) {
     const auto f = split(l, '|');
     if (f.size() < 3) continue;
@@ -225,7 +208,8 @@ std::map<int, SlurmTask> sacct_tasks(const std::vector<std::string>& jobs) {
 }
 
 bool pid_alive_here(const Json& attempt) {
-  if (!attempt.contains("pid") || attempt.value("host", Json("")).get<std::string>() != host_name()) return false;
+  if (!attempt.contains("pid") || attempt.value("host", Json("")).get<std::string>() != host_name())
+    return false;
   const pid_t pid = static_cast<pid_t>(attempt.at("pid").get<int64_t>());
   if (pid <= 0 || kill(pid, 0) != 0) return false;
   // the pid may have been reused: it must still be a run-one of this run
@@ -243,25 +227,22 @@ struct RunStatus {
   double step = 0;
 };
 
-std::vector<RunStatus> collect_status(const ExperimentSpec& spec, const std::string& out_dir, bool* squeue_ok,
-                                      bool* local_runner_active) {
+std::vector<RunStatus> collect_status(const ExperimentSpec& spec, const std::string& out_dir,
+                                      bool* squeue_ok, bool* local_runner_active) {
   std::vector<RunStatus> out;
   const auto jobs = submitted_jobs(out_dir);
   bool sq_ok = false;
   const auto sq = squeue_tasks(jobs, &sq_ok);
   const auto sa = sq_ok ? sacct_tasks(jobs) : std::map<int, SlurmTask>{};
-  bool local = false;
-  {
-    const int fd = open((out_dir + "/runner.lock").c_str(), O_RDWR);
-    if (fd >= 0) {
-      local = flock(fd, LOCK_SH | LOCK_NB) != 0;  // a local runner holds it exclusively
-      close(fd);
-    }
-  }
+  // a local runner holds runner.lock exclusively (run-one ranks share it)
+  const std::string runner_lock = out_dir + "/runner.lock";
+  const bool local =
+      fs::exists(runner_lock) && !RunLock::try_lock(runner_lock, RunLock::Mode::kShared).held();
   std::map<std::string, std::string> local_state;
   const Json st = read_json_or_null(out_dir + "/state.json");
   if (st.is_object() && st.contains("runs"))
-    for (const auto& r : st.at("runs")) local_state[r.at("id").get<std::string>()] = r.at("status").get<std::string>();
+    for (const auto& r : st.at("runs"))
+      local_state[r.at("id").get<std::string>()] = r.at("status").get<std::string>();
   int index = 0;
   for (auto& run : expand_runs(spec, out_dir)) {
     RunStatus s;
@@ -271,7 +252,8 @@ std::vector<RunStatus> collect_status(const ExperimentSpec& spec, const std::str
     (void)last_progress(run.dir, &s.step, &wall);
     const RunState rs = run_state(run.dir);
     const Json att = read_json_or_null(attempt_path(run));
-    const std::string att_status = att.is_object() ? att.value("status", Json("")).get<std::string>() : "";
+    const std::string att_status =
+        att.is_object() ? att.value("status", Json("")).get<std::string>() : "";
     if (att.is_object() && att.contains("slurm_job"))
       s.slurm_log = out_dir + "/slurm/logs/" + att.at("slurm_job").get<std::string>() + ".out";
     const auto q = sq.find(s.index);
@@ -283,7 +265,8 @@ std::vector<RunStatus> collect_status(const ExperimentSpec& spec, const std::str
       s.detail = "slurm " + q->second.job;
     } else if (att_status == "running" && pid_alive_here(att)) {
       s.status = "running";
-      s.detail = fmt::format("pid {} on {}", att.at("pid").get<int64_t>(), att.at("host").get<std::string>());
+      s.detail = fmt::format("pid {} on {}", att.at("pid").get<int64_t>(),
+                             att.at("host").get<std::string>());
     } else if (q != sq.end()) {
       s.status = "queued";
       s.detail = "slurm " + q->second.job + " " + q->second.state;
@@ -296,7 +279,8 @@ std::vector<RunStatus> collect_status(const ExperimentSpec& spec, const std::str
       s.detail = "slurm " + att.at("slurm_job").get<std::string>() + " (squeue did not answer)";
     } else if (att_status == "running") {
       s.status = "failed";
-      s.detail = "its process is gone without a result (killed, preempted, timed out or node failure)";
+      s.detail =
+          "its process is gone without a result (killed, preempted, timed out or node failure)";
     } else if (att_status == "failed") {
       s.status = "failed";
       s.detail = att.value("note", Json("failed")).get<std::string>();
@@ -325,10 +309,11 @@ void write_attempt(const RunSpec& r, Json a) {
 }
 
 struct SignalsToFlag {
-  struct sigaction old_int{}, old_term{}, old_hup{};
+  struct sigaction old_int {
+  }, old_term{}, old_hup{};
   SignalsToFlag() {
     g_signal = 0;
-    struct sigaction sa{};
+    struct sigaction sa {};
     sa.sa_handler = on_run_one_signal;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, &old_int);
@@ -351,10 +336,11 @@ int run_one_run(const ExperimentSpec& spec, const RunSpec& run, int index, const
     return 0;
   }
   make_dirs(o.out_dir + "/locks");
-  Flock runner_lock(o.out_dir + "/runner.lock", LOCK_SH);
+  const RunLock runner_lock = RunLock::try_lock(o.out_dir + "/runner.lock", RunLock::Mode::kShared);
   VILD_CHECK(runner_lock.held(), "a local `vild experiment run` is using ", o.out_dir, " (",
              o.out_dir, "/runner.lock is locked); stop it before running its runs elsewhere");
-  Flock run_lock(fmt::format("{}/locks/{}.lock", o.out_dir, index), LOCK_EX);
+  const RunLock run_lock = RunLock::try_lock(fmt::format("{}/locks/{}.lock", o.out_dir, index),
+                                             RunLock::Mode::kExclusive);
   if (!run_lock.held()) {
     std::cout << tag << ": another process is running it (" << o.out_dir << "/locks/" << index
               << ".lock is locked); nothing to do\n";
@@ -374,10 +360,17 @@ int run_one_run(const ExperimentSpec& spec, const RunSpec& run, int index, const
   att["pid"] = static_cast<int64_t>(getpid());
   att["resume"] = resume;
   att["started_unix"] = static_cast<int64_t>(std::time(nullptr));
-  const std::string array_job = env_or("SLURM_ARRAY_JOB_ID"), array_task = env_or("SLURM_ARRAY_TASK_ID");
-  if (!array_job.empty()) { att["slurm_job"] = array_job + "_" + array_task; }
-  if (!env_or("SLURM_JOB_ID").empty()) { att["slurm_job_id"] = env_or("SLURM_JOB_ID"); }
-  if (!env_or("OMPI_COMM_WORLD_RANK").empty()) { att["mpi_rank"] = env_or("OMPI_COMM_WORLD_RANK"); }
+  const std::string array_job = env_or("SLURM_ARRAY_JOB_ID"),
+                    array_task = env_or("SLURM_ARRAY_TASK_ID");
+  if (!array_job.empty()) {
+    att["slurm_job"] = array_job + "_" + array_task;
+  }
+  if (!env_or("SLURM_JOB_ID").empty()) {
+    att["slurm_job_id"] = env_or("SLURM_JOB_ID");
+  }
+  if (!env_or("OMPI_COMM_WORLD_RANK").empty()) {
+    att["mpi_rank"] = env_or("OMPI_COMM_WORLD_RANK");
+  }
   write_attempt(run, att);
 
   SignalsToFlag signals;
@@ -394,7 +387,8 @@ int run_one_run(const ExperimentSpec& spec, const RunSpec& run, int index, const
     if (r == pid) break;
     if (r < 0 && errno != EINTR) break;
     if (g_signal && !forwarded) {
-      kill(pid, SIGTERM);  // the run ends at its next step; it resumes from its checkpoint next time
+      kill(pid,
+           SIGTERM);  // the run ends at its next step; it resumes from its checkpoint next time
       forwarded = true;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -409,12 +403,15 @@ int run_one_run(const ExperimentSpec& spec, const RunSpec& run, int index, const
     std::cout << fmt::format("{}: done in {}\n", tag, format_duration(now_seconds() - t0));
     return 0;
   }
-  const std::string note = g_signal ? fmt::format("stopped by signal {} (exit code {})", static_cast<int>(g_signal), code)
-                                    : (code == 0 ? "exited without summary.json" : fmt::format("exit code {}", code));
+  const std::string note =
+      g_signal
+          ? fmt::format("stopped by signal {} (exit code {})", static_cast<int>(g_signal), code)
+          : (code == 0 ? "exited without summary.json" : fmt::format("exit code {}", code));
   att["status"] = "failed";
   att["note"] = note;
   write_attempt(run, att);
-  std::cout << fmt::format("{}: FAILED ({}); log {}:\n{}", tag, note, log_path(run), tail_of_file(log_path(run), 5));
+  std::cout << fmt::format("{}: FAILED ({}); log {}:\n{}", tag, note, log_path(run),
+                           tail_of_file(log_path(run), 5));
   return code == 0 ? 1 : code;
 }
 
@@ -423,8 +420,8 @@ int run_one_run(const ExperimentSpec& spec, const RunSpec& run, int index, const
 int run_one(const ExperimentSpec& spec, const std::string& spec_path, const RunOneOptions& o) {
   VILD_CHECK(!o.out_dir.empty(), "--out: an experiment directory is required");
   const auto runs = expand_runs(spec, o.out_dir);
-  VILD_CHECK(o.index >= 0 && o.index < static_cast<int>(runs.size()), "--index: experiment '", spec.name,
-             "' has runs 0..", runs.size() - 1, ", got ", o.index,
+  VILD_CHECK(o.index >= 0 && o.index < static_cast<int>(runs.size()), "--index: experiment '",
+             spec.name, "' has runs 0..", runs.size() - 1, ", got ", o.index,
              " (`vild experiment run SPEC --out DIR --dry-run` lists them with their index)");
   const RunSpec& run = runs[static_cast<size_t>(o.index)];
   check_data(spec, {run.task});
@@ -442,7 +439,8 @@ std::set<std::string> failed_run_ids(const ExperimentSpec& spec, const std::stri
 
 int print_status(const std::string& out_dir, const std::string& data_dir) {
   const std::string spec_copy = out_dir + "/spec.json";
-  VILD_CHECK(file_exists(spec_copy), out_dir, " has no spec.json (is it an experiment directory of "
+  VILD_CHECK(file_exists(spec_copy), out_dir,
+             " has no spec.json (is it an experiment directory of "
              "`vild experiment run`?)");
   const auto spec = parse_spec(read_json_file(spec_copy), SpecContext{data_dir, out_dir, out_dir});
   bool sq_ok = false, local = false;
@@ -456,25 +454,29 @@ int print_status(const std::string& out_dir, const std::string& data_dir) {
     engines += fmt::format("; local runner {}{}", local ? "active" : "not running",
                            local ? ", ETA " + st.value("eta", Json("?")).get<std::string>() : "");
   if (!jobs.empty())
-    engines += fmt::format("; SLURM array job(s) {}{}", jobs.back(), sq_ok ? "" : " (squeue did not answer)");
-  std::cout << fmt::format("experiment {}: {} runs: {} done, {} running, {} queued, {} failed, {} stopped, "
-                           "{} not started{}\n",
-                           spec.name, all.size(), n["done"], n["running"], n["queued"], n["failed"], n["stopped"],
-                           n["new"], engines);
+    engines += fmt::format("; SLURM array job(s) {}{}", jobs.back(),
+                           sq_ok ? "" : " (squeue did not answer)");
+  std::cout << fmt::format(
+      "experiment {}: {} runs: {} done, {} running, {} queued, {} failed, {} stopped, "
+      "{} not started{}\n",
+      spec.name, all.size(), n["done"], n["running"], n["queued"], n["failed"], n["stopped"],
+      n["new"], engines);
   for (const auto& s : all) {
     const std::string st_name = s.status == "new" ? "-" : s.status;
-    std::cout << fmt::format("  {:>3} {:<8} {:<40} {:>9.0f}/{:<9} {}\n", s.index, st_name, s.run.id, s.step,
-                             s.run.steps, s.detail);
+    std::cout << fmt::format("  {:>3} {:<8} {:<40} {:>9.0f}/{:<9} {}\n", s.index, st_name, s.run.id,
+                             s.step, s.run.steps, s.detail);
   }
   int failed = 0;
   for (const auto& s : all) {
     if (s.status != "failed") continue;
     if (failed++ == 0)
-      std::cout << "failed runs (resubmit them with `--only failed`; finished runs are never rerun):\n";
+      std::cout
+          << "failed runs (resubmit them with `--only failed`; finished runs are never rerun):\n";
     std::cout << fmt::format("  {} ({}): log {}\n{}", s.run.id, s.detail, log_path(s.run),
                              tail_of_file(log_path(s.run), 5));
     if (!s.slurm_log.empty() && file_exists(s.slurm_log))
-      std::cout << fmt::format("    slurm output {}:\n{}", s.slurm_log, tail_of_file(s.slurm_log, 5));
+      std::cout << fmt::format("    slurm output {}:\n{}", s.slurm_log,
+                               tail_of_file(s.slurm_log, 5));
   }
   return 0;
 }
@@ -484,7 +486,8 @@ int print_status(const std::string& out_dir, const std::string& data_dir) {
 int submit_slurm(const ExperimentSpec& spec, const RunnerOptions& ro, const SlurmOptions& so) {
   VILD_CHECK(!ro.out_dir.empty(), "--out: an experiment directory is required");
   VILD_CHECK(so.cpus_per_run >= 1, "--cpus-per-run: must be >= 1, got ", so.cpus_per_run);
-  VILD_CHECK(so.max_parallel >= 0, "--max-parallel: must be >= 0 (0: no limit), got ", so.max_parallel);
+  VILD_CHECK(so.max_parallel >= 0, "--max-parallel: must be >= 0 (0: no limit), got ",
+             so.max_parallel);
   const std::string out = absolute(ro.out_dir);
   const auto runs = expand_runs(spec, out);
   std::vector<int> todo;
@@ -500,20 +503,24 @@ int submit_slurm(const ExperimentSpec& spec, const RunnerOptions& ro, const Slur
     todo.push_back(static_cast<int>(i));
     tasks.insert(runs[i].task);
   }
-  VILD_CHECK(selected_n > 0 || ro.only_ids_set, "experiment '", spec.name, "': no run matches --only '", ro.only, "'");
+  VILD_CHECK(selected_n > 0 || ro.only_ids_set, "experiment '", spec.name,
+             "': no run matches --only '", ro.only, "'");
   check_data(spec, tasks);
   const std::string vild = ro.vild_path.empty() ? self_exe() : absolute(ro.vild_path);
-  const std::string array = index_ranges(todo) + (so.max_parallel > 0 ? "%" + std::to_string(so.max_parallel) : "");
+  const std::string array =
+      index_ranges(todo) + (so.max_parallel > 0 ? "%" + std::to_string(so.max_parallel) : "");
   // the array task's command: run-one of its index, reading the same spec and data
-  std::vector<std::string> task_args = {"experiment", "run-one", so.spec_path, "--out", out, "--index",
-                                        "${SLURM_ARRAY_TASK_ID}"};
+  std::vector<std::string> task_args = {
+      "experiment", "run-one", so.spec_path, "--out", out, "--index", "${SLURM_ARRAY_TASK_ID}"};
   if (!so.data_dir.empty()) task_args.insert(task_args.end(), {"--data", so.data_dir});
-  if (so.cpus_per_run > 1) task_args.insert(task_args.end(), {"--threads-per-run", std::to_string(so.cpus_per_run)});
+  if (so.cpus_per_run > 1)
+    task_args.insert(task_args.end(), {"--threads-per-run", std::to_string(so.cpus_per_run)});
   task_args.insert(task_args.end(), {"--vild", vild});
   std::string script = "#!/bin/bash\n";
-  script += fmt::format("# written by `vild experiment run --backend slurm`: task i of the array runs the run\n"
-                        "# that `vild experiment run {} --out {} --dry-run` lists as i\n",
-                        so.spec_path, out);
+  script += fmt::format(
+      "# written by `vild experiment run --backend slurm`: task i of the array runs the run\n"
+      "# that `vild experiment run {} --out {} --dry-run` lists as i\n",
+      so.spec_path, out);
   script += fmt::format("#SBATCH --job-name=vild-{}\n", spec.name);
   script += "#SBATCH --ntasks=1\n";
   script += fmt::format("#SBATCH --cpus-per-task={}\n", so.cpus_per_run);
@@ -527,7 +534,9 @@ int submit_slurm(const ExperimentSpec& spec, const RunnerOptions& ro, const Slur
   const auto pos = cmd.find(quoted_idx);
   if (pos != std::string::npos) cmd.replace(pos, quoted_idx.size(), "\"${SLURM_ARRAY_TASK_ID}\"");
   script += "set -u\n";
-  script += "echo \"== $(date '+%F %T') array task ${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID} on $(hostname)\"\n";
+  script +=
+      "echo \"== $(date '+%F %T') array task ${SLURM_ARRAY_JOB_ID}_${SLURM_ARRAY_TASK_ID} on "
+      "$(hostname)\"\n";
   script += "exec " + cmd + "\n";
   const std::string script_path = out + "/slurm/" + spec.name + ".sbatch";
   std::vector<std::string> sbatch = {"sbatch", "--parsable", "--array=" + array};
@@ -536,24 +545,29 @@ int submit_slurm(const ExperimentSpec& spec, const RunnerOptions& ro, const Slur
   if (ro.dry_run) {
     std::cout << script << "\n";
     std::cout << (todo.empty() ? std::string("nothing to submit: every selected run is finished")
-                               : quote_args("", sbatch).substr(1)) << "\n";
+                               : quote_args("", sbatch).substr(1))
+              << "\n";
     return 0;
   }
   if (todo.empty()) {
-    std::cout << fmt::format("experiment {}: all {} selected runs are finished; nothing to submit\n", spec.name,
-                             selected_n);
+    std::cout << fmt::format(
+        "experiment {}: all {} selected runs are finished; nothing to submit\n", spec.name,
+        selected_n);
     return 0;
   }
-  VILD_CHECK(program_exists("sbatch"), "--backend slurm: `sbatch` not found on PATH (is this a SLURM login "
+  VILD_CHECK(program_exists("sbatch"),
+             "--backend slurm: `sbatch` not found on PATH (is this a SLURM login "
              "node? tools/slurm/local_cluster.sh starts a one-node cluster for trying it)");
   make_dirs(out + "/slurm/logs");
   ensure_spec_copy(spec, so.spec_path, out);
   atomic_write_file(script_path, script);
-  fs::permissions(script_path, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec,
+  fs::permissions(script_path,
+                  fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec,
                   fs::perm_options::add);
   std::string text;
   const int rc = capture(sbatch, &text, true);
-  VILD_CHECK(rc == 0, "sbatch failed (exit code ", rc, "): ", text, "; command: ", quote_args("", sbatch));
+  VILD_CHECK(rc == 0, "sbatch failed (exit code ", rc, "): ", text,
+             "; command: ", quote_args("", sbatch));
   std::string job = split_lines(text).empty() ? "" : split_lines(text).back();
   job = job.substr(0, job.find(';'));  // --parsable: "<id>[;<cluster>]"
   Json jobs = read_json_or_null(out + "/slurm/jobs.json");
@@ -566,9 +580,10 @@ int submit_slurm(const ExperimentSpec& spec, const RunnerOptions& ro, const Slur
   rec["runs"] = static_cast<int64_t>(todo.size());
   jobs.push_back(std::move(rec));
   atomic_write_file(out + "/slurm/jobs.json", jobs.dump(2) + "\n");
-  std::cout << fmt::format("experiment {}: submitted array job {} ({} runs, --array={}; {} finished earlier); "
-                           "script {}\nfollow it with: vild experiment status {}\n",
-                           spec.name, job, todo.size(), array, finished, script_path, out);
+  std::cout << fmt::format(
+      "experiment {}: submitted array job {} ({} runs, --array={}; {} finished earlier); "
+      "script {}\nfollow it with: vild experiment status {}\n",
+      spec.name, job, todo.size(), array, finished, script_path, out);
   return 0;
 }
 
@@ -576,14 +591,19 @@ int submit_slurm(const ExperimentSpec& spec, const RunnerOptions& ro, const Slur
 
 int run_mpi(const ExperimentSpec& spec, const std::string& spec_path, const RunnerOptions& ro) {
   VILD_CHECK(!ro.out_dir.empty(), "--out: an experiment directory is required");
-  const std::string rank_s = env_or("OMPI_COMM_WORLD_RANK", env_or("PMIX_RANK", env_or("PMI_RANK")));
+  const std::string rank_s =
+      env_or("OMPI_COMM_WORLD_RANK", env_or("PMIX_RANK", env_or("PMI_RANK")));
   const std::string size_s = env_or("OMPI_COMM_WORLD_SIZE", env_or("PMI_SIZE"));
-  VILD_CHECK(!rank_s.empty() && !size_s.empty(), "--backend mpi: no MPI rank in the environment "
-             "(OMPI_COMM_WORLD_RANK/SIZE, PMI_RANK/SIZE); start it as `mpirun -n R vild experiment run SPEC "
+  VILD_CHECK(!rank_s.empty() && !size_s.empty(),
+             "--backend mpi: no MPI rank in the environment "
+             "(OMPI_COMM_WORLD_RANK/SIZE, PMI_RANK/SIZE); start it as `mpirun -n R vild experiment "
+             "run SPEC "
              "--out DIR --backend mpi`");
   const int rank = std::stoi(rank_s), size = std::stoi(size_s);
-  VILD_CHECK(size >= 1 && rank >= 0 && rank < size, "--backend mpi: rank ", rank, " of ", size, " is not valid");
-  const std::string job = env_or("OMPI_MCA_ess_base_jobid", env_or("PMIX_NAMESPACE", env_or("PMI_JOBID", "?")));
+  VILD_CHECK(size >= 1 && rank >= 0 && rank < size, "--backend mpi: rank ", rank, " of ", size,
+             " is not valid");
+  const std::string job =
+      env_or("OMPI_MCA_ess_base_jobid", env_or("PMIX_NAMESPACE", env_or("PMI_JOBID", "?")));
   const auto runs = expand_runs(spec, ro.out_dir);
   const std::string sched_path = ro.out_dir + "/mpi/schedule.json";
   std::vector<int> mine;
@@ -594,7 +614,8 @@ int run_mpi(const ExperimentSpec& spec, const std::string& spec_path, const Runn
     check_data(spec, tasks);
     make_dirs(ro.out_dir + "/mpi");
     ensure_spec_copy(spec, spec_path, ro.out_dir);
-    // the schedule: the selected unfinished runs, longest expected first, onto the least loaded rank
+    // the schedule: the selected unfinished runs, longest expected first, onto the least loaded
+    // rank
     const auto costs = estimate_costs(spec, ro.out_dir);
     std::vector<int> todo;
     std::vector<double> dur;
@@ -617,21 +638,24 @@ int run_mpi(const ExperimentSpec& spec, const std::string& spec_path, const Runn
     sj["expected_s"] = s.makespan_s;
     atomic_write_file(sched_path, sj.dump(2) + "\n");
     for (int k : s.slots[0]) mine.push_back(todo[static_cast<size_t>(k)]);
-    std::cout << fmt::format("experiment {} (mpi, {} ranks): {} runs to do, expected wall time {} "
-                             "(longest expected first; schedule in {})\n",
-                             spec.name, size, todo.size(), format_duration(s.makespan_s), sched_path);
+    std::cout << fmt::format(
+        "experiment {} (mpi, {} ranks): {} runs to do, expected wall time {} "
+        "(longest expected first; schedule in {})\n",
+        spec.name, size, todo.size(), format_duration(s.makespan_s), sched_path);
   } else {
     // rank 0 writes the schedule of this mpirun (its job id); bounded wait
     const double deadline = now_seconds() + 300;
     while (true) {
       const Json sj = read_json_or_null(sched_path);
-      if (sj.is_object() && sj.value("job", Json("")).get<std::string>() == job && sj.at("size").get<int64_t>() == size) {
+      if (sj.is_object() && sj.value("job", Json("")).get<std::string>() == job &&
+          sj.at("size").get<int64_t>() == size) {
         for (const auto& x : sj.at("ranks")[static_cast<size_t>(rank)])
           mine.push_back(static_cast<int>(x.get<int64_t>()));
         break;
       }
-      VILD_CHECK(now_seconds() < deadline, "--backend mpi, rank ", rank, ": rank 0 wrote no schedule for job ",
-                 job, " in ", sched_path, " within 300 s (see rank 0's output)");
+      VILD_CHECK(now_seconds() < deadline, "--backend mpi, rank ", rank,
+                 ": rank 0 wrote no schedule for job ", job, " in ", sched_path,
+                 " within 300 s (see rank 0's output)");
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
   }
@@ -673,15 +697,18 @@ double default_rate(const RunSpec& run, std::string* trainer) {
     double s_per_step;
   };
   static const Cost kTable[] = {
-      {"bc", "", "", 5e-3},                 // BC family: 2.3-7.4 ms per gradient step (docs/bc.md)
-      {"trpo", "", "infogail", 1.5e-3},     // HalfCheetah InfoGAIL: 310k steps in 462 s (10 contexts' evaluations)
-      {"sac", "Humanoid", "", 6e-3},        // SAC update 3.4 ms + the reward learner's + evaluations (derived)
-      {"sac", "", "", 1.6e-3},              // Pendulum SAC: 30k steps in 45-49 s (docs/training.md)
-      {"ppo", "", "", 7e-4},                // LunarLander PPO: 300k steps in 97-345 s (docs/baselines.md)
-      {"trpo", "", "", 2.4e-4},             // HalfCheetah VILD: 5M steps in 16-24 min (docs/vild.md)
+      {"bc", "", "", 5e-3},  // BC family: 2.3-7.4 ms per gradient step (docs/bc.md)
+      {"trpo", "", "infogail",
+       1.5e-3},  // HalfCheetah InfoGAIL: 310k steps in 462 s (10 contexts' evaluations)
+      {"sac", "Humanoid", "",
+       6e-3},                    // SAC update 3.4 ms + the reward learner's + evaluations (derived)
+      {"sac", "", "", 1.6e-3},   // Pendulum SAC: 30k steps in 45-49 s (docs/training.md)
+      {"ppo", "", "", 7e-4},     // LunarLander PPO: 300k steps in 97-345 s (docs/baselines.md)
+      {"trpo", "", "", 2.4e-4},  // HalfCheetah VILD: 5M steps in 16-24 min (docs/vild.md)
   };
   for (const auto& c : kTable)
-    if (t == c.trainer && env.find(c.env) != std::string::npos && (!*c.method || method == c.method))
+    if (t == c.trainer && env.find(c.env) != std::string::npos &&
+        (!*c.method || method == c.method))
       return c.s_per_step;
   return 2.4e-4;
 }
@@ -705,8 +732,10 @@ std::vector<PlannedRun> estimate_costs(const ExperimentSpec& spec, const std::st
       done = true;
       step = static_cast<double>(r.steps);
     } else if (!out_dir.empty() && last_progress(r.dir, &step, &wall, &recent)) {
-      if (std::isfinite(recent) && recent > 0) p.rate = recent;
-      else if (step > 0 && wall > 0) p.rate = wall / step;
+      if (std::isfinite(recent) && recent > 0)
+        p.rate = recent;
+      else if (step > 0 && wall > 0)
+        p.rate = wall / step;
     }
     if (p.rate > 0) p.source = "measured";
     p.remaining_s = done ? 0 : std::max(0.0, static_cast<double>(r.steps) - step);  // steps for now
@@ -745,7 +774,8 @@ Schedule schedule_longest_first(const std::vector<double>& durations, int slots)
   s.load_s.assign(static_cast<size_t>(slots), 0.0);
   std::vector<int> order(durations.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return durations[a] > durations[b]; });
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return durations[a] > durations[b]; });
   for (int k : order) {
     const auto it = std::min_element(s.load_s.begin(), s.load_s.end());
     const size_t slot = static_cast<size_t>(it - s.load_s.begin());
@@ -761,15 +791,19 @@ Schedule schedule_longest_first(const std::vector<double>& durations, int slots)
 int print_plan(const std::vector<ExperimentSpec>& specs, const PlanOptions& o) {
   VILD_CHECK(o.cores > 0 || (o.nodes > 0 && o.cores_per_node > 0),
              "plan: give --cores C, or --nodes N --cores-per-node C");
-  VILD_CHECK(!(o.cores > 0 && o.nodes > 0), "plan: give --cores or --nodes/--cores-per-node, not both");
+  VILD_CHECK(!(o.cores > 0 && o.nodes > 0),
+             "plan: give --cores or --nodes/--cores-per-node, not both");
   const int slots = o.cores > 0 ? o.cores : o.nodes * o.cores_per_node;
-  const std::string where = o.cores > 0 ? fmt::format("{} cores", o.cores)
-                                        : fmt::format("{} nodes x {} cores", o.nodes, o.cores_per_node);
-  // several specs: one schedule over all their runs; --out is then the parent of one directory per spec
+  const std::string where = o.cores > 0
+                                ? fmt::format("{} cores", o.cores)
+                                : fmt::format("{} nodes x {} cores", o.nodes, o.cores_per_node);
+  // several specs: one schedule over all their runs; --out is then the parent of one directory per
+  // spec
   std::vector<PlannedRun> costs;
   std::string name;
   for (const auto& spec : specs) {
-    const std::string dir = specs.size() == 1 || o.out_dir.empty() ? o.out_dir : o.out_dir + "/" + spec.name;
+    const std::string dir =
+        specs.size() == 1 || o.out_dir.empty() ? o.out_dir : o.out_dir + "/" + spec.name;
     for (auto& p : estimate_costs(spec, dir)) {
       if (specs.size() > 1) p.run.id = spec.name + ":" + p.run.id;
       costs.push_back(std::move(p));
@@ -788,18 +822,22 @@ int print_plan(const std::vector<ExperimentSpec>& specs, const PlanOptions& o) {
     left_work += p.remaining_s;
   }
   const Schedule s = schedule_longest_first(total, slots);
-  std::cout << fmt::format("plan: experiment {}, {} runs on {} (one run per core, longest expected first)\n",
-                           name, costs.size(), where);
+  std::cout << fmt::format(
+      "plan: experiment {}, {} runs on {} (one run per core, longest expected first)\n", name,
+      costs.size(), where);
   std::string src;
   for (const auto& [k, v] : sources) src += (src.empty() ? "" : ", ") + fmt::format("{} {}", v, k);
-  std::cout << fmt::format("  costs (seconds per step): {}{}\n", src,
-                           o.out_dir.empty() ? " (no --out DIR: nothing measured)" : " (from " + o.out_dir + ")");
-  const auto longest = std::max_element(costs.begin(), costs.end(),
-                                        [](const PlannedRun& a, const PlannedRun& b) { return a.total_s < b.total_s; });
-  std::cout << fmt::format("  expected wall time of the whole spec: {} ({:.1f} core-hours of work; bounds: "
-                           "work / cores {}, longest run {})\n",
-                           format_duration(s.makespan_s), work / 3600.0, format_duration(work / slots),
-                           format_duration(longest->total_s));
+  std::cout << fmt::format(
+      "  costs (seconds per step): {}{}\n", src,
+      o.out_dir.empty() ? " (no --out DIR: nothing measured)" : " (from " + o.out_dir + ")");
+  const auto longest = std::max_element(
+      costs.begin(), costs.end(),
+      [](const PlannedRun& a, const PlannedRun& b) { return a.total_s < b.total_s; });
+  std::cout << fmt::format(
+      "  expected wall time of the whole spec: {} ({:.1f} core-hours of work; bounds: "
+      "work / cores {}, longest run {})\n",
+      format_duration(s.makespan_s), work / 3600.0, format_duration(work / slots),
+      format_duration(longest->total_s));
   std::string path;
   double t = 0;
   const auto& crit = s.slots[static_cast<size_t>(s.critical_slot)];
@@ -807,27 +845,31 @@ int print_plan(const std::vector<ExperimentSpec>& specs, const PlanOptions& o) {
     const auto& p = costs[static_cast<size_t>(crit[i])];
     t += p.total_s;
     if (i < 8 || i + 1 == crit.size())
-      path += fmt::format("\n    {:<40} {:>10}  {:.3g} s/step x {} steps ({})", p.run.id, format_duration(p.total_s),
-                          p.rate, p.run.steps, p.source);
+      path += fmt::format("\n    {:<40} {:>10}  {:.3g} s/step x {} steps ({})", p.run.id,
+                          format_duration(p.total_s), p.rate, p.run.steps, p.source);
     else if (i == 8)
       path += fmt::format("\n    ... {} more run(s)", crit.size() - 9);
   }
-  std::cout << fmt::format("  critical path (core {}, ends last at {}):{}\n", s.critical_slot, format_duration(t), path);
+  std::cout << fmt::format("  critical path (core {}, ends last at {}):{}\n", s.critical_slot,
+                           format_duration(t), path);
   if (s.makespan_s <= longest->total_s * 1.05)
-    std::cout << fmt::format("  long pole: {} ({}): the wall time is one run's; more cores do not help, a faster "
-                             "run (or splitting it) would\n",
-                             longest->run.id, format_duration(longest->total_s));
+    std::cout << fmt::format(
+        "  long pole: {} ({}): the wall time is one run's; more cores do not help, a faster "
+        "run (or splitting it) would\n",
+        longest->run.id, format_duration(longest->total_s));
   else
-    std::cout << fmt::format("  the cores are the limit: the wall time is {:.0f}% above work / cores; the longest "
-                             "run ({}, {}) fits {:.1f} times into it\n",
-                             100.0 * (s.makespan_s / (work / slots) - 1), longest->run.id,
-                             format_duration(longest->total_s), s.makespan_s / longest->total_s);
+    std::cout << fmt::format(
+        "  the cores are the limit: the wall time is {:.0f}% above work / cores; the longest "
+        "run ({}, {}) fits {:.1f} times into it\n",
+        100.0 * (s.makespan_s / (work / slots) - 1), longest->run.id,
+        format_duration(longest->total_s), s.makespan_s / longest->total_s);
   if (!o.out_dir.empty()) {
     const Schedule r = schedule_longest_first(remaining, slots);
     int left = 0;
     for (double x : remaining) left += x > 0;
-    std::cout << fmt::format("  what is left in {}: {} runs, {:.1f} core-hours, expected wall time {}\n", o.out_dir,
-                             left, left_work / 3600.0, format_duration(r.makespan_s));
+    std::cout << fmt::format(
+        "  what is left in {}: {} runs, {:.1f} core-hours, expected wall time {}\n", o.out_dir,
+        left, left_work / 3600.0, format_duration(r.makespan_s));
   }
   return 0;
 }
