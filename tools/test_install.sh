@@ -6,7 +6,7 @@
 #              package must be relocatable) and checks that no installed CMake file or header
 #              names the source or build tree, and that the moved `vild` finds its own copies of
 #              the experiment specs (share/vild, relative to the program) and VILD_SHARE_DIR wins
-#   examples   configures, builds and runs examples/custom_env and examples/custom_reward with
+#   examples   configures, builds and runs examples/custom_env, custom_reward and custom_trainer with
 #              only -DCMAKE_PREFIX_PATH=WORK/prefix
 #   envs_only  tests/package/envs_only: find_package(vild COMPONENTS envs) with LibTorch disabled
 #   headers    tests/package/headers: every installed header compiled alone; no `using namespace`
@@ -89,7 +89,7 @@ for step in "${steps[@]}"; do
       echo "install: OK ($PREFIX)"
       ;;
     examples)
-      for ex in custom_env custom_reward; do
+      for ex in custom_env custom_reward custom_trainer; do
         downstream "$ex" "$SRC/examples/$ex"
         echo "== $ex: run"
         (cd "$WORK/$ex" && "./$ex" "$WORK/$ex/run") || fail "$ex exited with $?"
