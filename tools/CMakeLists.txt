@@ -18,3 +18,13 @@ target_link_libraries(vild_deploy PRIVATE vild_envs ${TORCH_LIBRARIES})
 target_include_directories(vild_deploy PRIVATE ${VILD_SOURCE_ROOT})
 set_target_properties(vild_deploy PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 vild_set_warnings(vild_deploy)
+
+# build/vild_bench_allreduce: the cost of a Gloo allreduce between two local ranks, for the
+# data-parallel question of docs/scaling.md; built when Debian's libgloo-dev headers are there
+find_path(VILD_GLOO_INCLUDE gloo/algorithm.h)
+if(VILD_GLOO_INCLUDE)
+  add_executable(vild_bench_allreduce bench/allreduce_bench.cc)
+  target_link_libraries(vild_bench_allreduce PRIVATE ${TORCH_LIBRARIES})
+  set_target_properties(vild_bench_allreduce PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  vild_set_warnings(vild_bench_allreduce)
+endif()

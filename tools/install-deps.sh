@@ -16,6 +16,7 @@ packages=(
   python3-matplotlib        # experiment reports (figures)
   slurm-wlm munge           # `vild experiment run --backend slurm` and its one-node cluster test
   openmpi-bin libopenmpi-dev  # `mpirun ... vild experiment run --backend mpi` and its test
+  libgloo-dev               # build/vild_bench_allreduce (docs/scaling.md: data-parallel costs)
 )
 
 missing=()
