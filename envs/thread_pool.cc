@@ -191,16 +191,13 @@ void ThreadPool::run_parallel(int num_tasks, const std::function<void(int)>& fn)
   done_.store(0, std::memory_order_relaxed);
   error_task_ = -1;
   error_ = nullptr;
-  if (num_threads_ > 1) {
-    {
-      // under the lock, so a worker cannot miss the change between its check and its wait
-      std::lock_guard<std::mutex> lock(mutex_);
-      ticket_.store(make_ticket(gen, num_tasks), std::memory_order_release);
-    }
-    start_cv_.notify_all();
-  } else {
+  {
+    // under the lock, so a worker cannot miss the change between its check and its wait (run()
+    // sends 1-thread pools to run_serial)
+    std::lock_guard<std::mutex> lock(mutex_);
     ticket_.store(make_ticket(gen, num_tasks), std::memory_order_release);
   }
+  start_cv_.notify_all();
   run_tasks(gen);  // the caller takes whatever no worker has claimed
   if (done_.load(std::memory_order_acquire) != num_tasks) {
     // a worker is still inside a task: spin, then sleep

@@ -1,5 +1,6 @@
 // `vild bc` end to end on the authors' Pendulum-v0 data: every method writes a complete run
 // directory, --resume continues exactly, usage errors.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,8 +10,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "tests/test_skip.h"
 #include "tests/tools/test_util.h"
@@ -27,24 +26,18 @@ const fs::path kPendulum = fs::path(VILD_SHARED_DIR) / "datasets/vild/TRAJ_h5/Pe
 
 std::string fresh_dir(const std::string& name) { return test::fresh_dir("bc", name); }
 
-std::vector<std::vector<std::string>> read_csv(const std::string& path) { return test::csv_fields(path); }
-
-// rows without the wall-clock columns (wall_s, steps_per_s)
-std::vector<std::string> deterministic_rows(const std::string& path) {
-  std::vector<std::string> out;
-  for (const auto& r : read_csv(path)) {
-    std::string kept;
-    for (size_t i = 0; i < r.size(); ++i)
-      if (i != 1 && i != 7) kept += r[i] + ",";
-    out.push_back(kept);
-  }
-  return out;
+std::vector<std::vector<std::string>> read_csv(const std::string& path) {
+  return test::csv_fields(path);
 }
 
-std::string demos_arg() { return "--demos '" + (kPendulum / "Pendulum-v0_TRAJ-N1000_normal*.h5").string() + "'"; }
+using test::deterministic_rows;
 
-#define SKIP_WITHOUT_DATA()                                                           \
-  if (!fs::exists(kPendulum / "Pendulum-v0_TRAJ-N1000_normal0.01.h5"))                \
+std::string demos_arg() {
+  return "--demos '" + (kPendulum / "Pendulum-v0_TRAJ-N1000_normal*.h5").string() + "'";
+}
+
+#define SKIP_WITHOUT_DATA()                                            \
+  if (!fs::exists(kPendulum / "Pendulum-v0_TRAJ-N1000_normal0.01.h5")) \
   VILD_SKIP_OR_FAIL(kPendulum << " not found (shared datasets absent)")
 
 TEST(BcCli, EveryMethodWritesACompleteRunDirectory) {
@@ -62,8 +55,9 @@ TEST(BcCli, EveryMethodWritesACompleteRunDirectory) {
     ASSERT_TRUE(file_exists(rd.latest_checkpoint()));
     const auto rows = read_csv(rd.progress_csv());
     ASSERT_EQ(rows.size(), 5u) << method;  // header + steps 0, 100, 200, 300
-    const std::vector<std::string> head = {"step", "wall_s", "eval_return_mean", "eval_return_se",
-                                           "eval_return_min", "eval_return_max", "mse_train"};
+    const std::vector<std::string> head = {"step",           "wall_s",          "eval_return_mean",
+                                           "eval_return_se", "eval_return_min", "eval_return_max",
+                                           "mse_train"};
     for (size_t i = 0; i < head.size(); ++i) EXPECT_EQ(rows[0][i], head[i]) << method;
     if (method == "bcd") {
       ASSERT_EQ(rows[0].size(), 8u + 10u);
@@ -86,7 +80,8 @@ TEST(BcCli, EveryMethodWritesACompleteRunDirectory) {
     EXPECT_EQ(s.at("method").get<std::string>(), method);
     EXPECT_EQ(s.at("steps").get<int64_t>(), 300);
     if (method == "bcd") {
-      for (const char* k : {"cov_estimate", "cov_true", "cov_spearman"}) EXPECT_TRUE(s.contains(k)) << k;
+      for (const char* k : {"cov_estimate", "cov_true", "cov_spearman"})
+        EXPECT_TRUE(s.contains(k)) << k;
       EXPECT_EQ(s.at("cov_estimate").size(), 10u);
     }
   }
@@ -103,7 +98,8 @@ TEST(BcCli, ResumeContinuesExactly) {
   ASSERT_EQ(r1.exit_code, 0) << r1.output;
   const auto r2 = run_vild("bc --resume " + part + " --steps 200");
   ASSERT_EQ(r2.exit_code, 0) << r2.output;
-  EXPECT_EQ(deterministic_rows(RunDir{part}.progress_csv()), deterministic_rows(RunDir{ref}.progress_csv()));
+  EXPECT_EQ(deterministic_rows(RunDir{part}.progress_csv()),
+            deterministic_rows(RunDir{ref}.progress_csv()));
   EXPECT_EQ(read_json_file(RunDir{part}.summary_json()).at("final_score").get<double>(),
             read_json_file(RunDir{ref}.summary_json()).at("final_score").get<double>());
 }
@@ -139,7 +135,8 @@ TEST(BcCli, AsyncEvaluationLogsTheSameRowsAndResumes) {
 // action, and vild_deploy's episodes are those of `vild eval`
 TEST(BcCli, EvalAndExportOfEveryMethodAgreeWithDeploy) {
   SKIP_WITHOUT_DATA();
-  for (const std::string m : {"bc --test-action double-tanh", "coteaching", "bcd --bcd.bc-steps 20"}) {
+  for (const std::string m :
+       {"bc --test-action double-tanh", "coteaching", "bcd --bcd.bc-steps 20"}) {
     SCOPED_TRACE(m);
     const std::string out = fresh_dir("ex" + std::to_string(m.size()));
     const auto r = run_vild("bc --method " + m + " --env Pendulum-v0 " + demos_arg() +
@@ -160,7 +157,8 @@ TEST(BcCli, EvalAndExportOfEveryMethodAgreeWithDeploy) {
     const double me = je.at("mean_return").get<double>();
     EXPECT_NEAR(Json::parse(dp.output).at("mean_return").get<double>(), me,
                 1e-6 * std::max(1.0, std::abs(me)))
-        << ev.output << "\n" << dp.output;
+        << ev.output << "\n"
+        << dp.output;
     // demonstrations are collected from RL experts only: a clear refusal
     const auto col = run_vild("collect --env Pendulum-v0 --expert " + out + " --out " + out + "/d");
     EXPECT_NE(col.exit_code, 0);
@@ -173,9 +171,12 @@ TEST(BcCli, DoubleTanhTestActionIsAnOption) {
   const std::string out = fresh_dir("dt");
   const auto r = run_vild("bc --method bc --env Pendulum-v0 " + demos_arg() +
                           " --steps 10 --eval-every 10 --eval-episodes 2 --test-action double-tanh "
-                          "--quiet --out " + out);
+                          "--quiet --out " +
+                          out);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_EQ(read_json_file(RunDir{out}.summary_json()).at("bc").at("test_action").get<std::string>(), "double-tanh");
+  EXPECT_EQ(
+      read_json_file(RunDir{out}.summary_json()).at("bc").at("test_action").get<std::string>(),
+      "double-tanh");
 }
 
 TEST(BcCli, UsageErrors) {

@@ -3,6 +3,8 @@
 // progress.csv and checkpoints/ of a run stopped half way, and expected.csv, the deterministic
 // columns of the same command run to the end by that version) resume to the same progress.csv;
 // a checkpoint of an unknown format is refused naming both versions.
+#include <gtest/gtest.h>
+#include <torch/serialize.h>
 #include <unistd.h>
 
 #include <filesystem>
@@ -10,9 +12,6 @@
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
-#include <torch/serialize.h>
 
 #include "tests/tools/test_util.h"
 #include "vild/run_dir.h"
@@ -26,31 +25,13 @@ using test::run_vild;
 const fs::path kFixtures = fs::path(VILD_SOURCE_DIR) / "tests/tools/fixtures/v1_runs";
 
 std::string fresh_dir(const std::string& name) {
-  const auto d = fs::temp_directory_path() / ("vild_compat_" + name + "_" + std::to_string(::getpid()));
+  const auto d =
+      fs::temp_directory_path() / ("vild_compat_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   return d.string();
 }
 
-// progress.csv without the wall-clock columns (wall_s, steps_per_s), one string per row
-std::vector<std::string> deterministic_rows(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::vector<std::string> rows;
-  std::vector<bool> keep;
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string field, kept;
-    size_t col = 0;
-    const bool header = keep.empty();
-    while (std::getline(ss, field, ',')) {
-      if (header) keep.push_back(field != "wall_s" && field != "steps_per_s");
-      if (col < keep.size() && keep[col]) kept += field + ",";
-      ++col;
-    }
-    rows.push_back(kept);
-  }
-  return rows;
-}
+using test::deterministic_rows;
 
 // a fixture run copied to a temporary directory, its demonstrations pointed at this checkout's
 // shared data (the fixtures were written with /work/shared)
@@ -85,11 +66,12 @@ TEST_P(OldRunResumes, ToTheSameProgress) {
   fs::remove_all(dir);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    V1, OldRunResumes,
-    ::testing::Values(Case{"trpo_infogail", "train --steps 3000"},
-                      Case{"bcd", "bc --steps 400"}),
-    [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.name); });
+INSTANTIATE_TEST_SUITE_P(V1, OldRunResumes,
+                         ::testing::Values(Case{"trpo_infogail", "train --steps 3000"},
+                                           Case{"bcd", "bc --steps 400"}),
+                         [](const ::testing::TestParamInfo<Case>& p) {
+                           return std::string(p.param.name);
+                         });
 
 // fresh runs give the progress.csv (wall-clock columns aside) that the version before the
 // redesign wrote for the same command (tests/tools/fixtures/v1_progress/<name>.csv; the fixtures
@@ -101,11 +83,13 @@ TEST_P(OldRunReproduces, ProgressBytes) {
   const std::string dir = fresh_dir(std::string("fresh_") + c.name);
   const auto r = run_vild(std::string(c.command) +
                           " --env Pendulum-v0 --seed 3 --eval-episodes 2 --quiet "
-                          "--checkpoint-interval-s 0 --out " + dir);
+                          "--checkpoint-interval-s 0 --out " +
+                          dir);
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  const auto want = deterministic_rows(
-      (fs::path(VILD_SOURCE_DIR) / "tests/tools/fixtures/v1_progress" / (std::string(c.name) + ".csv"))
-          .string());
+  const auto want =
+      deterministic_rows((fs::path(VILD_SOURCE_DIR) / "tests/tools/fixtures/v1_progress" /
+                          (std::string(c.name) + ".csv"))
+                             .string());
   ASSERT_GT(want.size(), 2u);
   EXPECT_EQ(deterministic_rows(dir + "/progress.csv"), want);
   fs::remove_all(dir);
@@ -115,15 +99,17 @@ INSTANTIATE_TEST_SUITE_P(
     V1, OldRunReproduces,
     ::testing::Values(Case{"trpo", "train --algo trpo --eval-every 500 --steps 3000"},
                       Case{"ppo", "train --algo ppo --eval-every 500 --steps 3000"},
-                      Case{"sac", "train --algo sac --sac.random-steps 300 --sac.update-after 300 "
-                                  "--sac.batch-size 64 --eval-every 200 --steps 1000"}),
+                      Case{"sac",
+                           "train --algo sac --sac.random-steps 300 --sac.update-after 300 "
+                           "--sac.batch-size 64 --eval-every 200 --steps 1000"}),
     [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.name); });
 
 TEST(OldRunResumes, UnknownFormatIsRefusedNamingTheVersions) {
   const std::string dir = copy_fixture("bcd");
   {
     torch::serialize::OutputArchive ar;
-    ar.write("loop_state", c10::IValue(std::string(R"({"format":"vild-supervised-checkpoint-0"})")));
+    ar.write("loop_state",
+             c10::IValue(std::string(R"({"format":"vild-supervised-checkpoint-0"})")));
     ar.save_to(dir + "/checkpoints/latest.pt");
   }
   const auto r = run_vild("bc --steps 400 --resume " + dir + " --quiet");

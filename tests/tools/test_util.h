@@ -76,13 +76,17 @@ inline std::vector<std::vector<std::string>> csv_fields(const std::string& path)
   return rows;
 }
 
-/// progress.csv's rows without the wall-clock columns (wall_s, steps_per_s: columns 1 and 9)
+/// progress.csv's rows without the wall-clock columns (wall_s, steps_per_s, found by the header's
+/// names: train and bc put steps_per_s in different columns), one string per row
 inline std::vector<std::string> deterministic_rows(const std::string& path) {
   std::vector<std::string> rows;
+  std::vector<bool> keep;
   for (const auto& fields : csv_fields(path)) {
+    if (keep.empty())
+      for (const auto& name : fields) keep.push_back(name != "wall_s" && name != "steps_per_s");
     std::string kept;
     for (size_t col = 0; col < fields.size(); ++col)
-      if (col != 1 && col != 9) kept += fields[col] + ",";
+      if (col >= keep.size() || keep[col]) kept += fields[col] + ",";
     rows.push_back(kept);
   }
   return rows;
