@@ -82,6 +82,7 @@ struct LoopState {
   bool evals_done_reseed = false;   // the eval envs are seeded once, then continue their streams
   std::vector<std::string> eval_rngs;  // the evaluation envs' random streams
   std::vector<SavedEval> evals;
+  TimeAccount::Parts time;  // (absent in checkpoints before the time breakdown)
 
   void to_json(nlohmann::json& j, const std::string& step_key) const {
     j[step_key] = step;
@@ -91,6 +92,7 @@ struct LoopState {
     j["evals_done_reseed"] = evals_done_reseed;
     j["eval_rngs"] = eval_rngs;
     j["evals"] = evals;
+    j["time"] = time;
   }
   void from_json(const nlohmann::json& j, const std::string& step_key) {
     j.at(step_key).get_to(step);
@@ -100,6 +102,7 @@ struct LoopState {
     j.at("evals_done_reseed").get_to(evals_done_reseed);
     j.at("eval_rngs").get_to(eval_rngs);
     j.at("evals").get_to(evals);
+    if (j.contains("time")) j.at("time").get_to(time);
   }
 };
 
@@ -176,7 +179,15 @@ struct RunLoop::Impl {
     std::vector<double> row = {static_cast<double>(step), static_cast<double>(metrics.count())};
     const auto avg = metrics.take();
     row.insert(row.end(), avg.begin(), avg.end());
+    const double t0 = now_seconds();
     metrics_csv->write(row);
+    time().add("logging", now_seconds() - t0);
+  }
+
+  TimeAccount& time() { return body.time_account(); }
+  // the asynchronous evaluation runs beside the loop: its time overlaps the other parts
+  std::vector<std::string> off_thread() const {
+    return async_eval ? std::vector<std::string>{"evaluation"} : std::vector<std::string>{};
   }
 
   // ---- evaluation ----
@@ -209,7 +220,10 @@ struct RunLoop::Impl {
   void finish_eval() {
     if (!pending) return;
     std::unique_ptr<PendingEval> pe = std::move(pending);
+    const double t_wait = now_seconds();
     eval_task.wait();
+    time().add("evaluation", pe->eval_s);
+    if (async_eval) time().add("evaluation_wait", now_seconds() - t_wait);
     body.on_evaluated(pe->episodes);
     evals.push_back(summarise_returns(pe->step, pe->episodes.returns));
     const auto& e = evals.back();
@@ -219,12 +233,20 @@ struct RunLoop::Impl {
       const auto more = body.progress_row(pe->captured, pe->episodes,
                                           w > 0 ? static_cast<double>(pe->step) / w : 0.0);
       row.insert(row.end(), more.begin(), more.end());
+      const double t0 = now_seconds();
       csv->write(row);
+      time().add("logging", now_seconds() - t0);
       last_logged_step = static_cast<double>(pe->step);
     }
   }
 
   void progress_line(ProgressLine& line) {
+    const double t0 = now_seconds();
+    struct AddOnExit {
+      TimeAccount& acc;
+      double t0;
+      ~AddOnExit() { acc.add("logging", now_seconds() - t0); }
+    } add_on_exit{time(), t0};
     const double w = wall();
     const double rate = step > 0 ? static_cast<double>(step) / std::max(w, 1e-9) : 0;
     const double eta = rate > 0 ? static_cast<double>(cfg.steps - step) / rate : NAN;
@@ -252,6 +274,7 @@ struct RunLoop::Impl {
     for (int i = 0; i < eval_pool->num_envs(); ++i)
       s.eval_rngs.push_back(eval_pool->env(i).rng().to_string());
     for (const auto& e : evals) s.evals.push_back({e.step, e.mean, e.se, e.min, e.max});
+    s.time = time().parts();
     s.to_json(j, body.step_key());
     ar.write("loop_state", c10::IValue(j.dump()));
     auto gen = at::detail::getDefaultCPUGenerator();
@@ -285,6 +308,7 @@ struct RunLoop::Impl {
     evals_done_reseed = s.evals_done_reseed;
     for (int i = 0; i < eval_pool->num_envs() && i < static_cast<int>(s.eval_rngs.size()); ++i)
       eval_pool->env(i).rng().from_string(s.eval_rngs[static_cast<size_t>(i)]);
+    time().set(s.time);
     evals.clear();
     for (const auto& e : s.evals) {
       EvalResult r;
@@ -294,9 +318,12 @@ struct RunLoop::Impl {
   }
 
   void write_checkpoint() {
+    finish_eval();  // (waiting for the evaluation is its own part of the time)
+    const double t0 = now_seconds();
     torch::serialize::OutputArchive ar;
     save_state(ar);
     save_checkpoint_file(ar, rd.latest_checkpoint(), /*keep_previous=*/true);
+    time().add("checkpoint", now_seconds() - t0);
   }
 
   void read_checkpoint() {
@@ -372,6 +399,8 @@ struct RunLoop::Impl {
     sum.steps = step;
     sum.wall_s = wall();
     sum.evals = evals;
+    sum.time = time().parts();
+    sum.time_off_thread = off_thread();
     const size_t k = std::min(evals.size(), static_cast<size_t>(std::max(1, cfg.final_window)));
     std::vector<double> means;
     for (const auto& e : evals) means.push_back(e.mean);
@@ -390,6 +419,13 @@ struct RunLoop::Impl {
     // episodes ended by an unstable simulation (the env body counts its training envs instead)
     out["unstable_episodes"] = eval_pool->unstable_count();
     body.summarise(out, sum);
+    // wall seconds per part ("rl_update.cg_s" is a part of "rl_update_s"); "other_s" is the
+    // loop thread's time that no part accounts for
+    Json t = Json::object();
+    for (const auto& [part, seconds] : sum.time) t[part + "_s"] = seconds;
+    t["other_s"] = sum.wall_s - time().top_level_sum(sum.time_off_thread);
+    if (!sum.time_off_thread.empty()) t["off_thread"] = sum.time_off_thread;
+    out["time"] = t;
     if (cfg.extra_summary.is_object()) out.update(cfg.extra_summary);
     atomic_write_file(rd.summary_json(), dump_json(out, 2) + "\n");
     return sum;

@@ -14,7 +14,8 @@
 //   - at t = C, 2C, ... (C default 10 E, the reference's model-save interval) a checkpoint, at most
 //     one per checkpoint_min_interval_s wall seconds; the last one is always written.
 //   - the body's update metrics are averaged between two evaluations (metrics.csv).
-//   - summary.json: final_score = the mean of the last W evaluations, and the body's entries.
+//   - summary.json: final_score = the mean of the last W evaluations, the body's entries, and
+//     "time": the wall seconds of each part of the run (RunBody::time_account()).
 //
 // progress.csv columns: step, wall_s, eval_return_mean, eval_return_se, eval_return_min,
 // eval_return_max (the contract of every run), then RunBody::progress_columns().
@@ -32,6 +33,7 @@
 #include "vild/json_io.h"
 #include "vild/metrics.h"
 #include "vild/run_dir.h"
+#include "vild/time_account.h"
 
 namespace torch::serialize {
 class OutputArchive;
@@ -78,6 +80,10 @@ struct TrainSummary {
   double wall_s = 0;
   int64_t episodes = 0;
   std::vector<EvalResult> evals;
+  /// where wall_s went (vild/time_account.h); `time_off_thread` names the parts that ran on a
+  /// thread of their own (the asynchronous evaluation), which overlap the others
+  TimeAccount::Parts time;
+  std::vector<std::string> time_off_thread;
 };
 
 /// mean, standard error (population std / sqrt(M), as the reference), min and max of returns
@@ -159,6 +165,15 @@ class RunBody {
 
   /// the body's entries of summary.json and TrainSummary
   virtual void summarise(Json& summary, TrainSummary& sum) const = 0;
+
+  /// where the run's time went: the body adds its parts (env stepping, action sampling, the
+  /// updates and their parts), the loop its own (evaluation, checkpoints, logging); the loop
+  /// keeps the account in its checkpoints and writes it to summary.json's "time"
+  TimeAccount& time_account() { return time_account_; }
+  const TimeAccount& time_account() const { return time_account_; }
+
+ private:
+  TimeAccount time_account_;
 };
 
 class RunLoop {

@@ -58,13 +58,21 @@ struct SupervisedLoop::Impl : RunBody {
   }
   std::string progress_suffix() const override { return fmt::format(" | mse {:.4f}", last_mse); }
 
-  void start_fresh() override { pretrain_metrics = learner.pretrain(); }
+  void start_fresh() override {
+    const double t0 = now_seconds();
+    pretrain_metrics = learner.pretrain();
+    time_account().add("pretrain", now_seconds() - t0);
+  }
 
   int64_t advance(int64_t step, MetricAverager& metrics) override {
     const double t0 = now_seconds(), c0 = thread_cpu_seconds();
-    metrics.add(learner.update(step));
+    const Metrics m = learner.update(step);
+    metrics.add(m);
     update_cpu_s += thread_cpu_seconds() - c0;
-    update_s += now_seconds() - t0;
+    const double dt = now_seconds() - t0;
+    update_s += dt;
+    time_account().add("update", dt);
+    time_account().add_metric_times("update", m);
     ++updates_here;
     return 1;
   }

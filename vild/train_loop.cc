@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 
 #include <ATen/ATen.h>
 #include <fmt/format.h>
@@ -15,6 +16,7 @@
 #include "vild/checkpoint_file.h"
 #include "vild/error.h"
 #include "vild/latent_contexts.h"
+#include "vild/logger.h"
 #include "vild/replay_buffer.h"
 #include "vild/reward_learner.h"
 #include "vild/rl_trainer.h"
@@ -156,7 +158,11 @@ struct TrainLoop::Impl : RunBody {
     pool->reset();
     if (with_contexts())
       for (int i = 0; i < cfg.num_envs; ++i) contexts->draw(i);
-    if (learner) learner->pretrain();
+    if (learner) {
+      const double t0 = now_seconds();
+      learner->pretrain();
+      time_account().add("pretrain", now_seconds() - t0);
+    }
   }
 
   int64_t advance(int64_t step, MetricAverager& metrics) override {
@@ -171,6 +177,7 @@ struct TrainLoop::Impl : RunBody {
     const int n = pool->num_envs(), obs_dim = spec.obs_dim, act_dim = spec.act_dim;
     std::memcpy(obs_prev.data(), pool->batch().obs.data(), sizeof(float) * obs_prev.size());
     const bool random = !trainer.on_policy() && step < cfg.random_steps;
+    const double t_act = now_seconds();
     if (random) {
       for (auto& a : act_stored) a = static_cast<float>(random_actions.uniform(-1.0, 1.0));
     } else {
@@ -187,7 +194,11 @@ struct TrainLoop::Impl : RunBody {
       learner->perturb_executed_actions(exec);
     }
     scaler->apply(act_exec.data(), n);
+    const double t_env = now_seconds();
     const auto& b = pool->step(act_exec.data());
+    const double t_store = now_seconds();
+    time_account().add("action_sampling", t_env - t_act);
+    time_account().add("env_step", t_store - t_env);
     for (int i = 0; i < n; ++i) {
       const size_t o = static_cast<size_t>(i) * obs_dim;
       const float* next = b.done(i) ? &b.final_obs[o] : &b.obs[o];
@@ -235,21 +246,49 @@ struct TrainLoop::Impl : RunBody {
     if (with_contexts())
       for (int i = 0; i < n; ++i)
         if (b.done(i)) contexts->draw(i);
+    time_account().add("storing", now_seconds() - t_store);
+  }
+
+  // the reward learner's `k` updates on `agent`, timed with their parts
+  Metrics reward_updates(const TransitionBatch& agent, int k, int64_t step) {
+    const double t0 = now_seconds();
+    Metrics m;
+    for (int j = 0; j < k; ++j) {
+      m = learner->update(agent, trainer, step);
+      time_account().add_metric_times("reward_update", m);
+    }
+    time_account().add("reward_update", now_seconds() - t0);
+    return m;
+  }
+
+  // an RL update, timed with its parts
+  template <typename F>
+  Metrics rl_update(F&& update) {
+    const double t0 = now_seconds();
+    Metrics m = update();
+    time_account().add("rl_update", now_seconds() - t0);
+    time_account().add_metric_times("rl_update", m);
+    return m;
+  }
+
+  TransitionBatch timed_batch(const std::function<TransitionBatch()>& get) {
+    const double t0 = now_seconds();
+    TransitionBatch b = get();
+    time_account().add("buffer_sample", now_seconds() - t0);
+    return b;
   }
 
   void maybe_update(int64_t step, MetricAverager& metrics) {
     if (trainer.on_policy()) {
       if (buffer->size() < trainer.batch_size()) return;
       if (learner) {
-        const TransitionBatch all = buffer->all();
-        Metrics m;
-        for (int k = 0; k < learner->updates_per_rl_update(true); ++k)
-          m = learner->update(all, trainer, step);
-        Metrics t = trainer.update(*buffer, reward_fn());
+        const TransitionBatch all = timed_batch([&] { return buffer->all(); });
+        Metrics m = reward_updates(all, learner->updates_per_rl_update(true), step);
+        Metrics t = rl_update([&] { return trainer.update(*buffer, reward_fn()); });
         t.insert(t.end(), m.begin(), m.end());
         metrics.add(t);
       } else {
-        metrics.add(trainer.update(*buffer, reward_fn()));
+        metrics.add(rl_update([&] { return trainer.update(*buffer, reward_fn()); }));
       }
       ++updates;
       buffer->clear();
@@ -258,15 +297,14 @@ struct TrainLoop::Impl : RunBody {
       for (int k = 0; k < pool->num_envs(); ++k) {
         if (learner) {
           // the reference relabels and trains on the same minibatch the reward learner used
-          const TransitionBatch b = buffer->sample(trainer.batch_size());
-          Metrics m;
-          for (int j = 0; j < learner->updates_per_rl_update(false); ++j)
-            m = learner->update(b, trainer, step);
-          Metrics t = trainer.update_on(b, reward_fn());
+          const TransitionBatch b =
+              timed_batch([&] { return buffer->sample(trainer.batch_size()); });
+          Metrics m = reward_updates(b, learner->updates_per_rl_update(false), step);
+          Metrics t = rl_update([&] { return trainer.update_on(b, reward_fn()); });
           t.insert(t.end(), m.begin(), m.end());
           metrics.add(t);
         } else {
-          metrics.add(trainer.update(*buffer, reward_fn()));
+          metrics.add(rl_update([&] { return trainer.update(*buffer, reward_fn()); }));
         }
         ++updates;
       }

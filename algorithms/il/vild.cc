@@ -16,6 +16,7 @@
 #include "nets/module_utils.h"
 #include "vild/error.h"
 #include "vild/json_io.h"
+#include "vild/logger.h"
 #include "vild/rl_trainer.h"
 #include "vild/stats.h"
 
@@ -322,13 +323,25 @@ Metrics Vild::update(const TransitionBatch& agent, RlTrainer& trainer, int64_t t
   const int64_t n = demos_.rows(), b = common_.batch_size;
   // spec §5.2: a (q_psi, omega) pair on the first index, q_step - 1 more on fresh ones
   const at::Tensor idx0 = uniform_index(n, b, gen_);
-  double psi_loss = psi_step(idx0, ew), omega_loss = omega_step(idx0);
+  // the parts' wall times go to the run's time breakdown (summary.json "time")
+  double psi_s = 0, omega_s = 0;
+  const double t_psi = now_seconds();
+  double psi_loss = psi_step(idx0, ew);
+  const double t_omega = now_seconds();
+  double omega_loss = omega_step(idx0);
+  psi_s += t_omega - t_psi;
+  omega_s += now_seconds() - t_omega;
   const int qs = q_step_at(total_step);
   for (int i = 1; i < qs; ++i) {
     const at::Tensor idx = uniform_index(n, b, gen_);
+    const double t0 = now_seconds();
     psi_loss = psi_step(idx, ew);
+    const double t1 = now_seconds();
     omega_loss = omega_step(idx);
+    psi_s += t1 - t0;
+    omega_s += now_seconds() - t1;
   }
+  const double t_reward = now_seconds();
   // reward step (spec §5.6): real rows (s, a~ ~ q_psi(.|s, u, k)), fake rows the agent's (s, a)
   auto [idx_r, w] = reward_rows(idx0);
   const at::Tensor s = demos_.states.index_select(0, idx_r), u = demos_.actions.index_select(0, idx_r);
@@ -350,6 +363,7 @@ Metrics Vild::update(const TransitionBatch& agent, RlTrainer& trainer, int64_t t
                                          x_real, x_fake, common_.gp_mode, common_.gp_lambda,
                                          common_.gp_center, gen_);
   optimizer_step(*reward_optim_, loss + gp);
+  const double reward_s = now_seconds() - t_reward;
   Metrics m;
   m.emplace_back("vild/psi_loss", psi_loss);
   m.emplace_back("vild/omega_loss", omega_loss);
@@ -365,6 +379,9 @@ Metrics Vild::update(const TransitionBatch& agent, RlTrainer& trainer, int64_t t
     m.emplace_back("vild/q_step", static_cast<double>(qs));
     m.emplace_back("vild/entropy_weight", ew);
   }
+  m.emplace_back("time/q_psi_ms", 1e3 * psi_s);
+  m.emplace_back("time/omega_ms", 1e3 * omega_s);
+  m.emplace_back("time/reward_ms", 1e3 * reward_s);  // with the gradient penalty
   return m;
 }
 

@@ -43,6 +43,22 @@ TEST(Train, WritesRunDirectoryFiles) {
   const Json s = read_json_file(rd.summary_json());
   for (const char* k : {"final_score", "steps", "wall_s", "config"}) EXPECT_TRUE(s.contains(k)) << k;
   EXPECT_EQ(s.at("steps").get<int64_t>(), 3000);
+  // where the time went: every part of a SAC run, non-negative, the parts within the wall time
+  // (one pool thread: the evaluation runs in place, on the loop's thread)
+  const Json& t = s.at("time");
+  double top = 0;
+  for (const char* k : {"action_sampling_s", "env_step_s", "storing_s",
+                        "rl_update_s", "evaluation_s", "checkpoint_s", "logging_s"}) {
+    ASSERT_TRUE(t.contains(k)) << k << " in " << t.dump();
+    EXPECT_GT(t.at(k).get<double>(), 0.0) << k;
+    top += t.at(k).get<double>();
+  }
+  const double wall = s.at("wall_s").get<double>();
+  EXPECT_LE(top, wall * 1.001) << t.dump();
+  EXPECT_NEAR(t.at("other_s").get<double>(), wall - top, 1e-6 * wall) << t.dump();
+  EXPECT_LE(t.at("rl_update.critic_s").get<double>() + t.at("rl_update.actor_s").get<double>(),
+            t.at("rl_update_s").get<double>());
+  EXPECT_NE(r.output.find("where the"), std::string::npos) << r.output;
   const auto rows = deterministic_rows(rd.progress_csv());
   ASSERT_EQ(rows.size(), 1u + 7u);  // header + evaluations at 0, 500, ..., 3000
   const std::string header = read_text_file(rd.progress_csv()).substr(0, 200);

@@ -20,7 +20,9 @@
 #include "algorithms/rl/trpo.h"
 #include "nets/gemm.h"
 #include "tools/bench/bench_floor.h"
+#include "tools/bench/bench_report.h"
 #include "tools/bench/bench_timing.h"
+#include "vild/error.h"
 #include "vild/malloc_tuning.h"
 #include "vild/replay_buffer.h"
 #include "vild/reward_function.h"
@@ -33,17 +35,6 @@ std::string fmt(const char* f, double a, double b = 0, double c = 0) {
   char buf[160];
   std::snprintf(buf, sizeof(buf), f, a, b, c);
   return buf;
-}
-
-// the "time/<phase>_ms" metrics of an update, but the total
-void print_phases(std::ostream& os, const Metrics& last) {
-  os << "      last update's phases (wall ms):";
-  for (const auto& kv : last) {
-    if (kv.first.rfind("time/", 0) == 0 && kv.first != "time/update_ms") {
-      os << " " << kv.first.substr(5, kv.first.size() - 8) << fmt(" %.2f", kv.second);
-    }
-  }
-  os << "\n";
 }
 
 // a batch of whole episodes in time order, actions from the trainer's policy
@@ -59,60 +50,61 @@ TransitionBatch on_policy_batch(RlTrainer& t, int64_t n, int obs_dim) {
   return b;
 }
 
-}  // namespace
+// the figures in the order of the first thread setting, each filled for every setting
+struct Figures {
+  std::vector<Figure> all;
+  void set(const std::string& key, const std::string& what, int threads, double ms,
+           bool part = false) {
+    for (auto& f : all) {
+      if (f.key == key) {
+        (threads == 1 ? f.ms_1 : f.ms_2) = ms;
+        return;
+      }
+    }
+    Figure f;
+    f.key = key, f.what = what, f.part = part;
+    (threads == 1 ? f.ms_1 : f.ms_2) = ms;
+    all.push_back(f);
+  }
+  // the update's "time/<phase>_ms" metrics (but the total) as parts of `key`
+  void phases(const std::string& key, const std::string& trainer, int threads, const Metrics& m) {
+    for (const auto& [name, v] : m)
+      if (name.rfind("time/", 0) == 0 && name != "time/update_ms")
+        set(key + "." + name.substr(5, name.size() - 8),
+            trainer + " " + name.substr(5, name.size() - 8) + " (last update)", threads, v, true);
+  }
+};
 
-void bench_rl_updates(std::ostream& os) {
-  // without this, glibc mmaps and page-faults every batch-sized temporary (see malloc_tuning.h)
-  const bool tuned = tune_malloc_for_tensors();
-  const int threads_before = at::get_num_threads();
-  at::set_num_threads(1);
-  at::manual_seed(0);
-  os << "vild bench rl (1 intra-op thread, malloc tuning " << (tuned ? "on" : "unavailable")
-     << "): median wall ms [min wall] {median thread-CPU ms}\n";
-  // the matmul floor: the update's multiply-adds at this core's best sgemm rate
-  const double gflops = best_sgemm_gflops();
-  os << fmt("  best single-thread sgemm here: %.1f GFLOP/s", gflops)
-     << " (at::mm or nets::gemm_out, kernel " << nets::gemm_kernel_name()
-     << "; the\n  floors below divide each update's matmul work by it: a lower bound for one "
-        "thread)\n";
-
+void time_trainers(Figures& out, int threads) {
   // TRPO: 1000 rows of HalfCheetah size (17 / 6); reference settings, then the subsampled Fisher
-  // update_threads 2: the caller plus one worker (results identical, see TrpoConfig)
-  const std::vector<std::pair<int, int>> trpo_cases = {{1, 1}, {1, 2}, {5, 1}};
-  for (const auto& [stride, threads] : trpo_cases) {
+  for (int stride : {1, 5}) {
     algo::TrpoConfig cfg;
     cfg.fisher_stride = stride;
     cfg.update_threads = threads;
     algo::Trpo trpo(17, 6, cfg);
     TransitionBatch b = on_policy_batch(trpo, 1000, 17);
     Metrics last;
-    Timing t = time_it([&] { last = trpo.update_batch(b, b.reward); }, 2, 15);
-    os << fmt("  trpo update   1000 x 17/6      %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
-              t.cpu_ms)
-       << (stride == 1
-               ? (threads == 1
-                      ? "  (reference full-batch Fisher, 1 update thread; target <= 15 ms)\n"
-                      : "  (the same, 2 update threads)\n")
-               : "  (fisher_stride 5, 1 update thread)\n");
-    print_phases(os, last);
-    const double macs = bench::trpo_update_macs({17, 100, 100, 6}, {17, 100, 100, 1}, 1000,
-                                                cfg.value_epochs, cfg.cg_iters, stride);
-    os << fmt("      matmul floor: %.0f MFLOP = %.2f ms on one thread\n", 2 * macs / 1e6,
-              floor_ms(macs, gflops));
+    const Timing t = time_it([&] { last = trpo.update_batch(b, b.reward); }, 2, 15);
+    const std::string key = stride == 1 ? "trpo_update_halfcheetah_1000"
+                                        : "trpo_update_halfcheetah_1000_fisher_stride5";
+    out.set(key,
+            stride == 1 ? "TRPO update, 1000 x 17/6 (reference full-batch Fisher)"
+                        : "TRPO update, 1000 x 17/6, fisher_stride 5 (a deviation)",
+            threads, t.median_ms);
+    if (stride == 1) out.phases(key, "TRPO", threads, last);
   }
-  // PPO: the same batch; 80 full-batch epochs unless the KL stop triggers (fixed 80 here)
+  // PPO: LunarLander sizes (8 / 2, relu), 1000 rows, all 80 full-batch epochs (as the
+  // reference's run, whose KL never triggered the early stop)
   {
     algo::PpoConfig cfg;
-    cfg.target_kl = 1e9;  // time all 80 epochs
-    algo::Ppo ppo(17, 6, cfg);
-    TransitionBatch b = on_policy_batch(ppo, 1000, 17);
-    Timing t = time_it([&] { ppo.update_batch(b, b.reward); }, 1, 7);
-    os << fmt("  ppo update    1000 x 17/6      %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
-              t.cpu_ms)
-       << fmt("  (all 80 epochs, %.3f ms/epoch)\n", t.median_ms / 80);
+    cfg.target_kl = 1e9;
+    algo::Ppo ppo(8, 2, cfg);
+    TransitionBatch b = on_policy_batch(ppo, 1000, 8);
+    const Timing t = time_it([&] { ppo.update_batch(b, b.reward); }, 1, 7);
+    out.set("ppo_update_lunarlander_1000", "PPO update, 1000 x 8/2, all 80 epochs", threads,
+            t.median_ms);
   }
-  // SAC: batch 256 of Humanoid size (376 / 17) from a replay buffer; autograd, then the
-  // analytic passes on one and two update threads
+  // SAC: batch 256 of Humanoid size (376 / 17) from a replay buffer
   {
     const int64_t n = 5000;
     ReplayBuffer buf(n, 376, 17);
@@ -122,43 +114,89 @@ void bench_rl_updates(std::ostream& os) {
     buf.add(obs.data_ptr<float>(), act.data_ptr<float>(), rew.data_ptr<float>(),
             next.data_ptr<float>(), flags.data(), flags.data(), nullptr, n);
     EnvReward reward;
-    const std::vector<std::pair<bool, int>> sac_cases = {{false, 1}, {true, 1}, {true, 2}};
-    for (const auto& [analytic, threads] : sac_cases) {
-      algo::SacConfig cfg;
-      cfg.analytic_gradients = analytic;
-      cfg.update_threads = threads;
-      algo::Sac sac(376, 17, cfg);
-      Metrics last;
-      Timing t = time_it([&] { last = sac.update(buf, reward); }, 5, 50);
-      os << fmt("  sac update    256 x 376/17     %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
-                t.cpu_ms)
-         << (analytic ? (threads == 1 ? "  (analytic passes, 1 update thread; target <= 3 ms)\n"
-                                      : "  (analytic passes, 2 update threads)\n")
-                      : "  (autograd, 1 update thread)\n");
-      if (analytic) print_phases(os, last);
-    }
-    const double macs = sac_update_macs(376, 17, {100, 100}, 256, 2);
-    os << fmt("      matmul floor: %.0f MFLOP = %.2f ms on one thread\n", 2 * macs / 1e6,
-              floor_ms(macs, gflops));
-    Timing s = time_it([&] { buf.sample(256); }, 5, 200);
-    os << fmt("  buffer sample 256 x 376/17     %8.3f ms  [%6.3f]\n", s.median_ms, s.min_ms);
+    algo::SacConfig cfg;
+    cfg.update_threads = threads;
+    algo::Sac sac(376, 17, cfg);
+    Metrics last;
+    const Timing t = time_it([&] { last = sac.update(buf, reward); }, 5, 50);
+    out.set("sac_update_humanoid_256", "SAC update, batch 256 x 376/17 (with the sample)",
+            threads, t.median_ms);
+    out.phases("sac_update_humanoid_256", "SAC", threads, last);
+    out.set("replay_sample_humanoid_256", "replay buffer sample, 256 x 376/17", threads,
+            time_it([&] { buf.sample(256); }, 5, 200).median_ms);
   }
-  // batched stochastic actions
+  // one env step's action (1 x obs, stochastic)
   {
     algo::Trpo trpo(17, 6);
     algo::Sac sac(376, 17);
-    os << "  batched act(obs, stochastic): envs   trpo 17/6 ms (us/env)   sac 376/17 ms (us/env)\n";
-    for (int64_t envs : {1, 2, 4, 8, 16, 32, 64}) {
-      at::Tensor o1 = at::randn({envs, 17}), o2 = at::randn({envs, 376});
-      Timing a = time_it([&] { trpo.act(o1, false); }, 20, 300);
-      Timing b = time_it([&] { sac.act(o2, false); }, 20, 300);
-      os << fmt("                                 %4.0f", static_cast<double>(envs))
-         << fmt("   %8.4f (%7.2f)", a.median_ms, 1000 * a.median_ms / static_cast<double>(envs))
-         << fmt("        %8.4f (%7.2f)\n", b.median_ms,
-                1000 * b.median_ms / static_cast<double>(envs));
-    }
+    at::Tensor o1 = at::randn({1, 17}), o2 = at::randn({1, 376});
+    out.set("act_trpo_halfcheetah", "one env step's action, TRPO 17/6", threads,
+            time_it([&] { trpo.act(o1, false); }, 20, 300).median_ms);
+    out.set("act_sac_humanoid", "one env step's action, SAC 376/17", threads,
+            time_it([&] { sac.act(o2, false); }, 20, 300).median_ms);
   }
+}
+
+// batched stochastic actions, per env (one thread)
+std::vector<std::string> batched_act_lines() {
+  algo::Trpo trpo(17, 6);
+  algo::Sac sac(376, 17);
+  std::vector<std::string> lines = {
+      "batched act(obs, stochastic), 1 thread: envs   trpo 17/6 ms (us/env)   sac 376/17 ms "
+      "(us/env)"};
+  for (int64_t envs : {1, 2, 4, 8, 16, 32, 64}) {
+    at::Tensor o1 = at::randn({envs, 17}), o2 = at::randn({envs, 376});
+    Timing a = time_it([&] { trpo.act(o1, false); }, 20, 300);
+    Timing b = time_it([&] { sac.act(o2, false); }, 20, 300);
+    lines.push_back(fmt("                                          %4.0f", static_cast<double>(envs)) +
+                    fmt("   %8.4f (%7.2f)", a.median_ms,
+                        1000 * a.median_ms / static_cast<double>(envs)) +
+                    fmt("        %8.4f (%7.2f)", b.median_ms,
+                        1000 * b.median_ms / static_cast<double>(envs)));
+  }
+  return lines;
+}
+
+}  // namespace
+
+void bench_rl_updates(std::ostream& os, const BenchOptions& options) {
+  // without this, glibc mmaps and page-faults every batch-sized temporary (see malloc_tuning.h)
+  const bool tuned = tune_malloc_for_tensors();
+  BenchReport report("vild bench rl: one update of each trainer on synthetic data of the "
+                     "reference's sizes",
+                     options);
+  report.load_peer();
+  const int threads_before = at::get_num_threads();
+  const double gflops = best_sgemm_gflops();
+  Figures figs;
+  for (int threads : options.threads) {
+    VILD_CHECK(threads == 1 || threads == 2, "--threads: ", threads,
+               " is not a setting this benchmark times; expected 1 and/or 2");
+    at::set_num_threads(threads);
+    at::manual_seed(0);
+    time_trainers(figs, threads);
+  }
+  at::set_num_threads(1);
+  const std::vector<std::string> act_lines = options.json ? std::vector<std::string>{}
+                                                          : batched_act_lines();
   at::set_num_threads(threads_before);
+  for (const auto& f : figs.all) report.add(f);
+  const algo::TrpoConfig tc;
+  report.note(std::string("threads: torch intra-op threads and the TRPO / SAC update threads; "
+                          "malloc tuning ") +
+              (tuned ? "on" : "unavailable"));
+  report.note(fmt("best single-thread sgemm here: %.1f GFLOP/s (kernel ", gflops) +
+              nets::gemm_kernel_name() +
+              fmt("); matmul floors on one thread: TRPO %.2f ms, SAC %.2f ms",
+                  floor_ms(bench::trpo_update_macs({17, 100, 100, 6}, {17, 100, 100, 1}, 1000,
+                                                   tc.value_epochs, tc.cg_iters, 1),
+                           gflops),
+                  floor_ms(sac_update_macs(376, 17, {100, 100}, 256, 2), gflops)));
+  for (const auto& l : act_lines) report.note(l);
+  if (options.json)
+    os << report.json();
+  else
+    report.print(os);
 }
 
 }  // namespace vild::bench

@@ -7,6 +7,9 @@
 namespace CLI {
 class App;
 }
+namespace vild::bench {
+struct BenchOptions;
+}
 
 namespace vild::cli {
 
@@ -27,6 +30,9 @@ void add_experiment_command(CLI::App& app);
 void add_bc_command(CLI::App& app);
 /// `vild bench rl` (tools/cli/bench_rl.cc)
 void add_bench_rl_command(CLI::App& bench);
+/// the options both `vild bench rl` and `vild bench vild` take (--peer, --json, --threads; and
+/// --breakdown where `breakdown`)
+void add_bench_report_options(CLI::App& cmd, bench::BenchOptions& options, bool breakdown);
 void add_bench_vild_command(CLI::App& bench);
 
 /// the known env ids as "A, B, C"

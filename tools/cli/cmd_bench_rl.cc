@@ -1,5 +1,6 @@
 // `vild bench rl`: one update of each trainer on synthetic data of the reference's sizes
 #include <iostream>
+#include <memory>
 
 #include <CLI/CLI.hpp>
 
@@ -10,9 +11,11 @@ namespace vild::cli {
 
 void add_bench_rl_command(CLI::App& bench) {
   auto* cmd = bench.add_subcommand(
-      "rl", "Time one update of TRPO, PPO (1000 samples, 17/6) and SAC (batch 256, 376/17), and "
-            "batched action sampling for 1-64 envs (one torch thread)");
-  cmd->callback([] { vild::bench::bench_rl_updates(std::cout); });
+      "rl", "Time one update of TRPO (1000 samples, 17/6), PPO (1000 samples, 8/2), SAC (batch "
+            "256, 376/17), and action sampling, with 1 and 2 threads");
+  auto o = std::make_shared<bench::BenchOptions>();
+  add_bench_report_options(*cmd, *o, /*breakdown=*/false);
+  cmd->callback([o] { vild::bench::bench_rl_updates(std::cout, *o); });
 }
 
 }  // namespace vild::cli

@@ -13,6 +13,7 @@
 #include "tools/cli/cli.h"
 #include "vild/run_lock.h"
 #include "vild/seeding.h"
+#include "vild/time_account.h"
 
 namespace vild::cli {
 
@@ -205,6 +206,7 @@ void run_command(CLI::App& cmd, RunOptions& o, RunConfig& loop, bool load_demos,
       label, loop.seed, sum.final_score,
       std::min<size_t>(sum.evals.size(), static_cast<size_t>(loop.final_window)), note, sum.steps,
       sum.wall_s, o.out);
+  std::cout << format_time_breakdown(sum.time, sum.wall_s, sum.time_off_thread);
 }
 
 }  // namespace vild::cli
