@@ -20,6 +20,8 @@ foreach(area vild nets algorithms tools)
     vild_add_test(${area}_tests SOURCES ${AREA_TESTS} LIBS vild_cli SLOW "${VILD_SLOW_${area}}")
   endif()
 endforeach()
+# the autograd oracles of TRPO's and SAC's hand-written passes: test code, never a runtime path
+target_sources(algorithms_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/algorithms/rl_oracles.cc)
 if(TARGET tools_tests)
   add_dependencies(tools_tests vild vild_deploy)
   # tests/tools/run_loop_compat_test.cc reads its fixtures from the source tree

@@ -41,6 +41,8 @@ class GaussianOnPolicyTrainer : public RlTrainer {
 
   nets::GaussianPolicy& policy() { return policy_; }
   nets::ValueNet& value() { return value_; }
+  /// the value net's Adam (the tests' autograd oracle of an update steps it too)
+  torch::optim::Adam& value_optimizer() { return *value_optim_; }
   int64_t num_updates() const { return updates_; }
   /// the trainer's random stream (minibatch shuffles, action noise)
   at::Generator& generator() { return gen_; }

@@ -20,8 +20,8 @@ namespace {
 
 // one regression step of V on (x, target) with a hand-written backward pass (nets/mlp_pass.h):
 // the value net is an Mlp (hidden layers + a 1-wide head), so the gradient is a few matmuls
-double value_step_analytic(const nets::MlpImpl& mlp, torch::optim::Optimizer& optim,
-                           const at::Tensor& x, const at::Tensor& target) {
+double value_step(const nets::MlpImpl& mlp, torch::optim::Optimizer& optim, const at::Tensor& x,
+                  const at::Tensor& target) {
   c10::NoGradGuard no_grad;
   const nets::MlpPass pass = nets::mlp_forward_cached(mlp, x);
   at::Tensor diff = pass.out.squeeze(1) - target;
@@ -79,8 +79,7 @@ void optimizer_step(torch::optim::Optimizer& optim, const at::Tensor& loss) {
 }
 
 double fit_value(nets::ValueNetImpl& value, torch::optim::Optimizer& optim, const at::Tensor& obs,
-                 const at::Tensor& returns, int epochs, int64_t minibatch, at::Generator& gen,
-                 bool analytic) {
+                 const at::Tensor& returns, int epochs, int64_t minibatch, at::Generator& gen) {
   const int64_t n = obs.size(0);
   const at::Tensor target = returns.detach();
   double last = 0.0;
@@ -93,13 +92,7 @@ double fit_value(nets::ValueNetImpl& value, torch::optim::Optimizer& optim, cons
     for (int64_t start = 0; start < n; start += minibatch) {
       const int64_t len = std::min(minibatch, n - start);
       const at::Tensor x = obs_p.narrow(0, start, len), y = target_p.narrow(0, start, len);
-      if (analytic) {
-        sum += value_step_analytic(*value.mlp(), optim, x, y);
-      } else {
-        at::Tensor loss = (value.forward(x) - y).square().mean();
-        optimizer_step(optim, loss);
-        sum += loss.item<double>();
-      }
+      sum += value_step(*value.mlp(), optim, x, y);
       ++count;
     }
     last = count > 0 ? sum / static_cast<double>(count) : 0.0;

@@ -31,11 +31,11 @@ GaeResult on_policy_advantages(nets::ValueNetImpl& value, const TransitionBatch&
                                bool bootstrap_truncated);
 
 /// value regression mean((V(s) - R)^2) over `epochs` passes of shuffled minibatches (the last
-/// one may be partial); returns the mean minibatch loss of the last epoch. analytic: gradients by
-/// a hand-written backward pass through the Mlp (same values as autograd, less overhead)
+/// one may be partial); returns the mean minibatch loss of the last epoch. The gradients come
+/// from a hand-written backward pass through the Mlp (same values as autograd, less overhead;
+/// tests compare it with an autograd oracle)
 double fit_value(nets::ValueNetImpl& value, torch::optim::Optimizer& optim, const at::Tensor& obs,
-                 const at::Tensor& returns, int epochs, int64_t minibatch, at::Generator& gen,
-                 bool analytic = true);
+                 const at::Tensor& returns, int epochs, int64_t minibatch, at::Generator& gen);
 
 /// RlTrainer::greedy_snapshot() for a policy holder (GaussianPolicy, TanhGaussianPolicy): copies
 /// `source` into `spare` (built on first use, without moving the global random stream) and

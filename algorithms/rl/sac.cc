@@ -7,7 +7,6 @@
 #include <ATen/Functions.h>
 #include <ATen/TensorOperators.h>
 #include <c10/core/GradMode.h>
-#include <torch/csrc/autograd/autograd.h>
 #include <torch/optim/adam.h>
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
@@ -124,64 +123,6 @@ Metrics Sac::update(ReplayBuffer& buffer, RewardFunction& reward) {
   return update_batch(batch, r);
 }
 
-Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
-  const int64_t b = batch.size();
-  const at::Tensor r = check_rewards(rewards, b, "Sac::update");
-  // mask = 1 - done; the reference's done includes the time limit (spec §10.8)
-  at::Tensor done =
-      config_.bootstrap_truncated ? batch.terminated : at::max(batch.terminated, batch.truncated);
-  const at::Tensor mask = 1.0 - done;
-  return config_.analytic_gradients ? update_analytic(batch, r, mask)
-                                    : update_autograd(batch, r, mask);
-}
-
-Metrics Sac::update_autograd(const TransitionBatch& batch, const at::Tensor& r,
-                             const at::Tensor& mask) {
-  const int64_t k = config_.antithetic ? 2 : 1;
-  const at::Tensor& obs = batch.obs;
-  const double alpha = std::exp(log_alpha_.item<double>());
-  auto rep = [k](const at::Tensor& t) { return k == 1 ? t : at::cat({t, t}, 0); };
-
-  // 1. critic: next actions from the target actor (2B rows with antithetic noise), spec §3.4
-  at::Tensor y;
-  {
-    c10::NoGradGuard no_grad;
-    nets::PolicySample next = target_actor_->sample_full(batch.next_obs, config_.antithetic, gen_);
-    nets::QValues qt = target_critic_->forward_shared_obs(batch.next_obs, next.action);
-    y = sac_critic_target(rep(r), rep(mask), qt.q1, qt.q2, next.log_prob, alpha, config_.gamma);
-  }
-  nets::QValues q = critic_->forward(obs, batch.act);
-  at::Tensor critic_loss = sac_critic_loss(q.q1, q.q2, y);
-  optimizer_step(*critic_optim_, critic_loss);
-  nets::soft_update(*target_critic_, *critic_, config_.tau);
-
-  // 2. actor: Q1 only, gradient w.r.t. the actor's parameters only
-  nets::PolicySample pi = actor_->sample_full(obs, config_.antithetic, gen_);
-  at::Tensor q1_pi = critic_->q1_shared_obs(obs, pi.action);
-  at::Tensor actor_loss =
-      sac_actor_loss(q1_pi, pi.log_prob, alpha, pi.mean, pi.log_std, config_.mean_log_std_penalty);
-  auto grads = torch::autograd::grad({actor_loss}, actor_params_);
-  for (size_t i = 0; i < grads.size(); ++i) actor_params_[i].mutable_grad() = grads[i];
-  step_optimizer(*actor_optim_);
-  nets::soft_update(*target_actor_, *actor_, config_.tau);
-
-  // 3. temperature, with the step-2 log-probs
-  const at::Tensor log_pi = pi.log_prob.detach();
-  double alpha_loss_value = 0.0;
-  if (config_.learn_alpha) {
-    at::Tensor alpha_loss = sac_alpha_loss(log_alpha_, log_pi, target_entropy_);
-    optimizer_step(*alpha_optim_, alpha_loss);
-    alpha_loss_value = alpha_loss.item<double>();
-  }
-  ++updates_;
-  return {{"loss/critic", critic_loss.item<double>()},
-          {"loss/actor", actor_loss.item<double>()},
-          {"loss/alpha", alpha_loss_value},
-          {"sac/alpha", std::exp(log_alpha_.item<double>())},
-          {"sac/q1_mean", q.q1.mean().item<double>()},
-          {"sac/entropy", -log_pi.mean().item<double>()}};
-}
-
 namespace {
 
 // d/d raw of log pi's tanh correction -sum log(1 - a^2 + 1e-8), a = tanh(raw)
@@ -200,7 +141,7 @@ struct SquashedSample {
 SquashedSample squashed_sample(const nets::GaussianPolicyImpl& policy, const at::Tensor& obs,
                                const at::Tensor& eps, int64_t k) {
   VILD_CHECK(policy.std_mode() == nets::StdMode::kStateDependent,
-             "Sac: the analytic update needs the state-dependent log-std head (param_std 1)");
+             "Sac: the update needs the state-dependent log-std head (param_std 1)");
   SquashedSample s;
   s.trunk = nets::mlp_forward_cached(*policy.trunk(), obs);
   const at::Tensor& h = s.trunk.out;
@@ -219,12 +160,11 @@ SquashedSample squashed_sample(const nets::GaussianPolicyImpl& policy, const at:
 
 }  // namespace
 
-// The update of update_autograd with hand-written backward passes (nets/mlp_pass.h). Phases,
-// each a set of tasks for the pool: (1) the critic target || the critics' and the actor's forward
+// The update of spec §3.4 with hand-written backward passes (nets/mlp_pass.h). Phases, each a
+// set of tasks for the pool: (1) the critic target || the critics' and the actor's forward
 // passes; (2) the two critics' backward passes and Adam steps; (3) the actor's backward pass in
 // two row halves (always two, summed in order) || the target critic's soft update.
-Metrics Sac::update_analytic(const TransitionBatch& batch, const at::Tensor& r,
-                             const at::Tensor& mask) {
+Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
   c10::NoGradGuard no_grad;
   using Clock = std::chrono::steady_clock;
   auto ms_since = [](Clock::time_point t) {
@@ -232,13 +172,19 @@ Metrics Sac::update_analytic(const TransitionBatch& batch, const at::Tensor& r,
   };
   const auto t_start = Clock::now();
   const int64_t b = batch.size();
+  const at::Tensor r = check_rewards(rewards, b, "Sac::update");
+  // mask = 1 - done; the reference's done includes the time limit (spec §10.8)
+  const at::Tensor done =
+      config_.bootstrap_truncated ? batch.terminated : at::max(batch.terminated, batch.truncated);
+  const at::Tensor mask = 1.0 - done;
   const int64_t k = config_.antithetic ? 2 : 1;
   const int64_t rows = k * b;
   const int64_t d_a = actor_->options().act_dim();
   const at::Tensor obs = batch.obs.contiguous();
   const double alpha = std::exp(log_alpha_.item<double>());
   auto rep = [k](const at::Tensor& t) { return k == 1 ? t : at::cat({t, t}, 0); };
-  // the noise in update_autograd's order: the target actor's draw, then the actor's
+  // the noise in the reference's order: the target actor's draw, then the actor's (the tests'
+  // autograd oracle draws it with sample_full in that order and must see the same numbers)
   const auto f32 = at::TensorOptions(at::kFloat);
   const at::Tensor eps_next = at::randn({b, d_a}, gen_, f32);
   const at::Tensor eps_pi = at::randn({b, d_a}, gen_, f32);
@@ -351,7 +297,7 @@ Metrics Sac::update_analytic(const TransitionBatch& batch, const at::Tensor& r,
   };
   pool_->run({actor_half(0), actor_half(1),
               [&] { nets::soft_update(*target_critic_, *critic_, config_.tau); }});
-  VILD_CHECK(half_grads[0].size() == actor_params_.size(), "Sac::update_analytic: the actor has ",
+  VILD_CHECK(half_grads[0].size() == actor_params_.size(), "Sac::update: the actor has ",
              actor_params_.size(), " parameters but its backward pass produced ",
              half_grads[0].size(),
              " gradients (the policy must be a state-dependent-std TanhGaussianPolicy)");

@@ -48,13 +48,9 @@ struct SacConfig {
   // updates every step once total_step >= update_after
   int64_t random_steps = 10000;
   int64_t update_after = 1000;
-  /// true: the critic and actor gradients come from hand-written backward passes over cached
-  /// activations (nets/mlp_pass.h; same maths as autograd up to float rounding, several times
-  /// fewer ops); false: autograd
-  bool analytic_gradients = true;
   /// threads of one update, the caller's included: the target, the critics' forward passes and
   /// the actor's run as parallel tasks, then the two critics' backward passes, then the actor's
-  /// two row halves (analytic_gradients only; the results do not depend on it)
+  /// two row halves (the results do not depend on it)
   int update_threads = 1;
   uint64_t seed = 1;
   void validate() const;
@@ -92,7 +88,10 @@ class Sac final : public RlTrainer {
   at::Tensor act(const at::Tensor& obs, bool deterministic) override;
   /// samples batch_size() rows from the buffer, relabels them, one critic/actor/alpha step
   Metrics update(ReplayBuffer& buffer, RewardFunction& reward) override;
-  /// the same on an explicit batch (rewards [B] already relabelled)
+  /// the same on an explicit batch (rewards [B] already relabelled). The critic and actor
+  /// gradients come from hand-written backward passes over cached activations (nets/mlp_pass.h;
+  /// the same maths as autograd up to float rounding, several times fewer ops; tests compare
+  /// them with an autograd oracle)
   Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards);
   Metrics update_on(const TransitionBatch& batch, RewardFunction& reward) override {
     return update_batch(batch, reward.reward(batch));
@@ -110,17 +109,16 @@ class Sac final : public RlTrainer {
   nets::TwinQ& critic() { return critic_; }
   nets::TwinQ& target_critic() { return target_critic_; }
   const at::Tensor& log_alpha() const { return log_alpha_; }
+  // the optimisers (the tests' autograd oracle of an update steps them too)
+  torch::optim::Adam& actor_optimizer() { return *actor_optim_; }
+  torch::optim::Adam& critic_optimizer() { return *critic_optim_; }
+  torch::optim::Adam& alpha_optimizer() { return *alpha_optim_; }
   double target_entropy() const { return target_entropy_; }
   const SacConfig& config() const { return config_; }
   int64_t num_updates() const { return updates_; }
   at::Generator& generator() { return gen_; }
 
  private:
-  Metrics update_autograd(const TransitionBatch& batch, const at::Tensor& r,
-                          const at::Tensor& mask);
-  Metrics update_analytic(const TransitionBatch& batch, const at::Tensor& r,
-                          const at::Tensor& mask);
-
   SacConfig config_;
   nets::TanhGaussianPolicy actor_{nullptr}, target_actor_{nullptr};
   nets::TanhGaussianPolicy snapshot_{nullptr};  // greedy_snapshot()'s copy, built on first use

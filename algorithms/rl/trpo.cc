@@ -7,7 +7,6 @@
 #include <ATen/Functions.h>
 #include <ATen/TensorOperators.h>
 #include <c10/core/GradMode.h>
-#include <torch/csrc/autograd/autograd.h>
 #include <torch/optim/adam.h>
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
@@ -99,62 +98,40 @@ LineSearchResult line_search(const std::function<double(const at::Tensor&)>& los
 // ---- Fisher-vector product ----
 
 GaussianFisher::GaussianFisher(nets::GaussianPolicyImpl& policy, const at::Tensor& obs,
-                               double damping, bool damping_bug, Mode mode, int64_t bug_rows)
-    : mode_(mode), damping_(damping), bug_(damping_bug) {
+                               double damping, bool damping_bug, int64_t bug_rows)
+    : damping_(damping), bug_(damping_bug) {
   VILD_CHECK(policy.std_mode() == nets::StdMode::kFree,
              "GaussianFisher: the analytic Fisher needs the free log-std policy (StdMode::kFree)");
   act_dim_ = policy.act_dim();
   n_ = obs.size(0);
   bug_rows_ = bug_rows >= 0 ? bug_rows : n_;
   num_params_ = nets::num_parameters(policy);
-  if (mode_ == Mode::kAnalytic) {
-    c10::NoGradGuard no_grad;
-    // cache the forward pass: h[k] is the input of hidden layer k, dact[k] its activation's
-    // derivative; the mean is tanh(h[L] W_out^T + b_out)
-    at::Tensor h = obs.contiguous();
-    for (const auto& layer : policy.hidden_layers()) {
-      h_.push_back(h);
-      w_.push_back(layer->weight);
-      at::Tensor z = nets::addmm(layer->bias, h, layer->weight.t());
-      if (policy.activation() == nets::Activation::kTanh) {
-        h = nets::fast_tanh(z);
-        dact_.push_back(1.0 - h.square());
-      } else {
-        h = at::relu(z);
-        dact_.push_back((z > 0).to(z.scalar_type()));
-      }
-    }
+  c10::NoGradGuard no_grad;
+  // cache the forward pass: h[k] is the input of hidden layer k, dact[k] its activation's
+  // derivative; the mean is tanh(h[L] W_out^T + b_out)
+  at::Tensor h = obs.contiguous();
+  for (const auto& layer : policy.hidden_layers()) {
     h_.push_back(h);
-    w_out_ = policy.mean_head()->weight;
-    mean_ = nets::fast_tanh(nets::addmm(policy.mean_head()->bias, h, w_out_.t()));
-    dmu_ = 1.0 - mean_.square();
-    m_ = at::exp(-2.0 * at::clamp(policy.log_std_parameter(), nets::kLogStdMin, nets::kLogStdMax));
-    return;
+    w_.push_back(layer->weight);
+    at::Tensor z = nets::addmm(layer->bias, h, layer->weight.t());
+    if (policy.activation() == nets::Activation::kTanh) {
+      h = nets::fast_tanh(z);
+      dact_.push_back(1.0 - h.square());
+    } else {
+      h = at::relu(z);
+      dact_.push_back((z > 0).to(z.scalar_type()));
+    }
   }
-  auto all = policy.parameters();
-  // parameter 0 is the log-std (spec §1.1); the mean does not depend on it
-  params_.assign(all.begin() + 1, all.end());
-  c10::AutoGradMode grad_mode(true);
-  nets::GaussianParams gp = policy.forward(obs);
-  mu_ = gp.mean.reshape({-1});
-  // M = 1/sigma^2 for every (row, dim), detached
-  m_ = at::exp(-2.0 * gp.log_std.detach()).reshape({-1});
-  // J^T t as a function of the dummy t (double-backward trick), built once
-  ones_ = at::ones_like(mu_).requires_grad_(true);
-  auto jt = torch::autograd::grad({(mu_ * ones_).sum()}, params_, {}, /*retain_graph=*/true,
-                                  /*create_graph=*/true);
-  std::vector<at::Tensor> flat;
-  for (auto& g : jt) flat.push_back(g.reshape({-1}));
-  jt_ = at::cat(flat);
+  h_.push_back(h);
+  w_out_ = policy.mean_head()->weight;
+  mean_ = nets::fast_tanh(nets::addmm(policy.mean_head()->bias, h, w_out_.t()));
+  dmu_ = 1.0 - mean_.square();
+  m_ = at::exp(-2.0 * at::clamp(policy.log_std_parameter(), nets::kLogStdMin, nets::kLogStdMax));
 }
 
-at::Tensor GaussianFisher::jvp_mean(const at::Tensor& v) const {
-  VILD_CHECK(mode_ == Mode::kAnalytic, "GaussianFisher::jvp_mean needs Mode::kAnalytic");
-  return jvp_rows(v, 0, n_);
-}
+at::Tensor GaussianFisher::jvp_mean(const at::Tensor& v) const { return jvp_rows(v, 0, n_); }
 
 at::Tensor GaussianFisher::vjp_mean(const at::Tensor& g_mean) const {
-  VILD_CHECK(mode_ == Mode::kAnalytic, "GaussianFisher::vjp_mean needs Mode::kAnalytic");
   return vjp_rows(g_mean, 0, n_);
 }
 
@@ -210,7 +187,7 @@ at::Tensor GaussianFisher::vjp_rows(const at::Tensor& g_mean, int64_t begin, int
   return out;
 }
 
-at::Tensor GaussianFisher::jtmjv_analytic(const at::Tensor& v) const {
+at::Tensor GaussianFisher::jtmjv(const at::Tensor& v) const {
   // u = M J v / N, then J^T u, over row blocks
   const double n = static_cast<double>(n_);
   auto block = [&](int64_t begin, int64_t len) {
@@ -234,30 +211,11 @@ at::Tensor GaussianFisher::jtmjv_analytic(const at::Tensor& v) const {
   return parts[0];
 }
 
-at::Tensor GaussianFisher::jtmjv_autograd(const at::Tensor& v) const {
-  const at::Tensor v_rest = v.narrow(0, act_dim_, num_params_ - act_dim_).detach();
-  // J v = d/dt (J^T t) . v
-  at::Tensor jv =
-      torch::autograd::grad({(jt_ * v_rest).sum()}, {ones_}, {}, /*retain_graph=*/true)[0];
-  // J^T (M J v) = d/dtheta sum(M J v * mu)
-  at::Tensor mjv = (m_ * jv).detach();
-  auto g = torch::autograd::grad({(mjv * mu_).sum()}, params_, {}, /*retain_graph=*/true);
-  std::vector<at::Tensor> parts;
-  parts.reserve(g.size() + 1);
-  parts.push_back(at::zeros({act_dim_}, v.options()));  // log-std block of J^T M J v is zero
-  for (auto& gi : g) parts.push_back(gi.reshape({-1}));
-  return at::cat(parts).div_(static_cast<double>(n_));
-}
-
 at::Tensor GaussianFisher::operator()(const at::Tensor& v) const {
   VILD_CHECK(v.dim() == 1 && v.numel() == num_params_, "GaussianFisher: v has shape ", v.sizes(),
              " but the policy has ", num_params_, " parameters");
-  c10::NoGradGuard no_grad_outside;
-  at::Tensor out;
-  {
-    c10::AutoGradMode mode(mode_ == Mode::kAutograd);
-    out = mode_ == Mode::kAnalytic ? jtmjv_analytic(v) : jtmjv_autograd(v);
-  }
+  c10::NoGradGuard no_grad;
+  at::Tensor out = jtmjv(v);
   // S(v): the log-std Fisher 2 v. The reference slices by the size of M (N * d_a), spec §10.2.
   const int64_t s_len = bug_ ? std::min(bug_rows_ * act_dim_, num_params_) : act_dim_;
   out.narrow(0, 0, s_len).add_(v.narrow(0, 0, s_len), 2.0);
@@ -265,9 +223,8 @@ at::Tensor GaussianFisher::operator()(const at::Tensor& v) const {
 }
 
 at::Tensor fisher_vector_product(nets::GaussianPolicyImpl& policy, const at::Tensor& obs,
-                                 const at::Tensor& v, double damping, bool damping_bug,
-                                 GaussianFisher::Mode mode) {
-  return GaussianFisher(policy, obs, damping, damping_bug, mode)(v);
+                                 const at::Tensor& v, double damping, bool damping_bug) {
+  return GaussianFisher(policy, obs, damping, damping_bug)(v);
 }
 
 // ---- losses ----
@@ -329,7 +286,7 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
   TaskPool::Handle value_task = pool_->submit([&] {
     const auto t_value = Clock::now();
     value_loss = fit_value(*value_, *value_optim_, obs, gae.returns, config_.value_epochs,
-                           config_.value_minibatch, gen_, config_.analytic_gradients);
+                           config_.value_minibatch, gen_);
     value_ms = ms_since(t_value);
   });
   // the task reads this frame: if the policy step throws, drop the value fit when it has not
@@ -343,14 +300,12 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
   const auto t_policy = Clock::now();
   // (c) policy step with the advantages from (a)
   const at::Tensor adv = gae.advantages;
-  const auto mode = config_.analytic_gradients ? GaussianFisher::Mode::kAnalytic
-                                               : GaussianFisher::Mode::kAutograd;
-  GaussianFisher fisher(*policy_, obs, config_.damping, config_.fisher_damping_bug, mode);
+  GaussianFisher fisher(*policy_, obs, config_.damping, config_.fisher_damping_bug);
   fisher.set_row_chunks(kFisherChunks, pool_.get());
   nets::GaussianParams old;
   at::Tensor old_lp, loss_grad;
   double loss0 = 0.0;
-  if (config_.analytic_gradients) {
+  {
     // gradient of L at theta_old, where rho = 1: dL/dlogpi_i = -A_i / N, and
     // dlogpi/dmu = (a - mu) / sigma^2, dlogpi/dlogsigma = z^2 - 1 (z = (a - mu) / sigma)
     c10::NoGradGuard no_grad;
@@ -369,19 +324,6 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
     loss_grad.narrow(0, 0, policy_->act_dim()).copy_(g_ls);
     loss0 = trpo_surrogate_loss(old_lp, old_lp, adv, policy_->entropy(), config_.entropy_coef)
                 .item<double>();
-  } else {
-    {
-      c10::NoGradGuard no_grad;
-      old = policy_->forward(obs);
-      old_lp = nets::gaussian_log_prob(act, old.mean, old.log_std);
-    }
-    at::Tensor loss = trpo_surrogate_loss(policy_->log_prob(obs, act), old_lp, adv,
-                                          policy_->entropy(), config_.entropy_coef);
-    auto grads = torch::autograd::grad({loss}, policy_->parameters());
-    std::vector<at::Tensor> flat;
-    for (auto& g : grads) flat.push_back(g.reshape({-1}));
-    loss_grad = at::cat(flat);
-    loss0 = loss.item<double>();
   }
 
   const double grad_ms = ms_since(t_policy);
@@ -391,7 +333,7 @@ Metrics Trpo::update_batch(const TransitionBatch& batch, const at::Tensor& rewar
   if (config_.fisher_stride > 1) {
     sub_fisher =
         std::make_unique<GaussianFisher>(*policy_, obs.slice(0, 0, n, config_.fisher_stride),
-                                         config_.damping, config_.fisher_damping_bug, mode, n);
+                                         config_.damping, config_.fisher_damping_bug, n);
     sub_fisher->set_row_chunks(kFisherChunks, pool_.get());
   }
   const GaussianFisher& fvp = sub_fisher ? *sub_fisher : fisher;

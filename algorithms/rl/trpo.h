@@ -52,10 +52,6 @@ struct TrpoConfig {
   /// (the log-std block and the parameters after it); false (corrected): 2 v on the d_a log-std
   /// entries only
   bool fisher_damping_bug = true;
-  /// true: the Fisher products, the surrogate's gradient and the value regression's gradients
-  /// come from hand-written forward/backward passes over cached MLP activations (same maths,
-  /// several times faster); false: autograd, with the reference's double-backward Fisher product
-  bool analytic_gradients = true;
   /// 1 (reference): Fisher products over the whole batch. k > 1: over every k-th row (the
   /// subsampled Fisher of Schulman's TRPO / OpenAI baselines; ~k times cheaper CG, a deviation
   /// from the reference). The surrogate gradient always uses the whole batch.
@@ -108,24 +104,23 @@ LineSearchResult line_search(const std::function<double(const at::Tensor&)>& los
 /// reference bug, on the first N*d_a entries). The policy's parameters must not change while
 /// this object is in use.
 ///
-/// kAnalytic (default) caches the MLP's activations once and computes J v by forward-mode
-/// propagation and J^T u by a hand-written backward pass (plain matmuls, no autograd).
-/// kAutograd is the reference's double-backward trick (J v = d/dt <J^T t, v>), kept as a check.
+/// It caches the MLP's activations once and computes J v by forward-mode propagation and J^T u
+/// by a hand-written backward pass (plain matmuls, no autograd). The reference's double-backward
+/// trick (J v = d/dt <J^T t, v>) is the tests' oracle for it (tests/algorithms/rl_oracles.h).
 class GaussianFisher {
  public:
-  enum class Mode { kAnalytic, kAutograd };
   /// bug_rows: the N of the reference bug's slice length N * d_a (default: obs.size(0); pass the
   /// full batch size when obs is a subsample)
   GaussianFisher(nets::GaussianPolicyImpl& policy, const at::Tensor& obs, double damping,
-                 bool damping_bug, Mode mode = Mode::kAnalytic, int64_t bug_rows = -1);
+                 bool damping_bug, int64_t bug_rows = -1);
   at::Tensor operator()(const at::Tensor& v) const;
   int64_t num_params() const { return num_params_; }
-  /// analytic mode: J^T M J v summed over `chunks` contiguous row blocks (fixed order, so the
-  /// result does not depend on `pool`), the blocks run as tasks of `pool` when given (TRPO's
-  /// update threads). Default: one block, inline. The autograd mode ignores it.
+  /// J^T M J v summed over `chunks` contiguous row blocks (fixed order, so the result does not
+  /// depend on `pool`), the blocks run as tasks of `pool` when given (TRPO's update threads).
+  /// Default: one block, inline.
   void set_row_chunks(int chunks, TaskPool* pool = nullptr);
 
-  // analytic mode only: products with the Jacobian J of the [N, d_a] mean
+  // products with the Jacobian J of the [N, d_a] mean
   /// J v as [N, d_a] for a flat parameter vector v
   at::Tensor jvp_mean(const at::Tensor& v) const;
   /// J^T g as a flat parameter vector (log-std block 0) for g [N, d_a]
@@ -134,31 +129,25 @@ class GaussianFisher {
   const at::Tensor& mean() const { return mean_; }
 
  private:
-  at::Tensor jtmjv_analytic(const at::Tensor& v) const;
-  at::Tensor jtmjv_autograd(const at::Tensor& v) const;
+  at::Tensor jtmjv(const at::Tensor& v) const;
   // J v on rows [begin, begin + len) -> [len, d_a]; J^T g for g of those rows -> flat vector
   at::Tensor jvp_rows(const at::Tensor& v, int64_t begin, int64_t len) const;
   at::Tensor vjp_rows(const at::Tensor& g_mean, int64_t begin, int64_t len) const;
 
-  Mode mode_;
   int chunks_ = 1;
   TaskPool* pool_ = nullptr;
   int64_t n_, act_dim_, num_params_, bug_rows_;
   double damping_;
   bool bug_;
-  at::Tensor m_;  // [1, d_a] 1/sigma^2 (analytic) or [N*d_a] (autograd)
-  // analytic: layer weights, inputs of each layer h[0] = obs, ..., activation derivatives
+  at::Tensor m_;  // [1, d_a] 1/sigma^2
+  // layer weights, inputs of each layer h[0] = obs, ..., activation derivatives
   std::vector<at::Tensor> w_, h_, dact_;
   at::Tensor w_out_, mean_, dmu_;  // mean head weight [d_a, H], mu and 1 - mu^2 [N, d_a]
-  // autograd: graph of J^T t
-  std::vector<at::Tensor> params_;
-  at::Tensor mu_, ones_, jt_;
 };
 
 /// one-shot F v (builds a GaussianFisher; use the class for repeated products)
 at::Tensor fisher_vector_product(nets::GaussianPolicyImpl& policy, const at::Tensor& obs,
-                                 const at::Tensor& v, double damping, bool damping_bug,
-                                 GaussianFisher::Mode mode = GaussianFisher::Mode::kAnalytic);
+                                 const at::Tensor& v, double damping, bool damping_bug);
 
 /// the TRPO surrogate to minimise (spec §3.2):
 /// -[mean(A exp(log_prob - old_log_prob)) + entropy_coef * entropy]
@@ -179,6 +168,9 @@ class Trpo final : public GaussianOnPolicyTrainer {
 
   std::string name() const override { return "trpo"; }
   int64_t batch_size() const override { return config_.batch_size; }
+  /// the update of the file comment; the Fisher products, the surrogate's gradient and the value
+  /// regression's gradients come from hand-written passes over cached MLP activations (same
+  /// maths as autograd, several times faster; tests compare them with an autograd oracle)
   Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards) override;
   double entropy_coef() const override { return config_.entropy_coef; }
   void save(torch::serialize::OutputArchive& archive) const override;

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "tests/test_fixture.h"
+#include "tests/algorithms/rl_oracles.h"
 #include "algorithms/rl/gae.h"
 #include "algorithms/rl/ppo.h"
 #include "algorithms/rl/sac.h"
@@ -182,8 +183,9 @@ at::Tensor explicit_fisher(nets::GaussianPolicyImpl& p, const at::Tensor& obs, d
   return f.detach();
 }
 
+// the hand-written product and the autograd oracle against F itself, on both activations the
+// specs use (tanh: TRPO's default; relu: robosuite)
 TEST_F(RlTest, FisherVectorProductMatchesExplicitFisher) {
-  using Mode = GaussianFisher::Mode;
   for (auto act : {nets::Activation::kTanh, nets::Activation::kRelu}) {
     nets::GaussianPolicy p(
         nets::GaussianPolicyOptions(3, 2).hidden({4, 3}).activation(act).log_std_init(-0.3));
@@ -193,11 +195,12 @@ TEST_F(RlTest, FisherVectorProductMatchesExplicitFisher) {
     const at::Tensor v = at::randn({np});
     for (bool bug : {true, false}) {
       at::Tensor f = explicit_fisher(*p, obs, 0.1, bug);
-      for (auto mode : {Mode::kAnalytic, Mode::kAutograd}) {
-        at::Tensor fv = fisher_vector_product(*p, obs, v, 0.1, bug, mode);
-        EXPECT_TRUE(at::allclose(fv, at::mv(f, v), 1e-4, 1e-5))
-            << "bug=" << bug << " autograd=" << (mode == Mode::kAutograd);
-      }
+      const at::Tensor fv = fisher_vector_product(*p, obs, v, 0.1, bug);
+      const at::Tensor fv_oracle = oracle::AutogradFisher(*p, obs, 0.1, bug)(v);
+      const bool relu = act == nets::Activation::kRelu;
+      EXPECT_TRUE(at::allclose(fv, at::mv(f, v), 1e-4, 1e-5)) << "bug=" << bug << " relu=" << relu;
+      EXPECT_TRUE(at::allclose(fv_oracle, at::mv(f, v), 1e-4, 1e-5))
+          << "autograd oracle, bug=" << bug << " relu=" << relu;
     }
     // the bug adds 2 v on entries [d_a, N d_a) as well
     at::Tensor diff = fisher_vector_product(*p, obs, v, 0.1, true) -
@@ -334,26 +337,48 @@ TEST_F(RlTest, TrpoSubsampledFisherStillStepsWithinTrustRegion) {
   EXPECT_THROW(cfg.validate(), vild::Error);
 }
 
-TEST_F(RlTest, TrpoAnalyticAndAutogradPathsAgree) {
-  TrpoConfig cfg;
-  cfg.hidden = {16, 16};
-  Trpo a(4, 2, cfg);
-  cfg.analytic_gradients = false;
-  Trpo b(4, 2, cfg);
-  nets::hard_update(*b.policy(), *a.policy());
-  nets::hard_update(*b.value(), *a.value());
-  auto d = make_on_policy_data(a, 120, 4);
-  Metrics ma = a.update_batch(d.batch, d.rewards);
-  Metrics mb = b.update_batch(d.batch, d.rewards);
-  EXPECT_NEAR(metric(ma, "loss/policy"), metric(mb, "loss/policy"), 1e-6);
-  EXPECT_NEAR(metric(ma, "trpo/kl"), metric(mb, "trpo/kl"), 1e-5);
-  EXPECT_EQ(metric(ma, "trpo/step_fraction"), metric(mb, "trpo/step_fraction"));
-  EXPECT_TRUE(at::allclose(nets::flat_parameters(*a.policy()), nets::flat_parameters(*b.policy()),
-                           1e-3, 1e-5));
-  EXPECT_NEAR(metric(ma, "loss/value"), metric(mb, "loss/value"),
-              1e-6 * std::abs(metric(mb, "loss/value")));
-  EXPECT_TRUE(at::allclose(nets::flat_parameters(*a.value()), nets::flat_parameters(*b.value()),
-                           1e-4, 1e-6));
+// the hand-written passes of Trpo::update_batch (Fisher products, surrogate gradient, value
+// regression) against the autograd oracle on both activations the specs use (tanh: TRPO's
+// default; relu: robosuite) and both settings of each CG option: shs from CG's residual or from
+// an extra Fisher product, the Fisher of the whole batch or of every 5th row
+TEST_F(RlTest, TrpoUpdateMatchesTheAutogradOracle) {
+  for (auto act : {nets::Activation::kTanh, nets::Activation::kRelu}) {
+    for (bool shs_from_cg : {true, false}) {
+      for (int stride : {1, 5}) {
+        TrpoConfig cfg;
+        cfg.hidden = {16, 16};
+        cfg.activation = act;
+        cfg.shs_from_cg = shs_from_cg;
+        cfg.fisher_stride = stride;
+        Trpo a(4, 2, cfg);
+        Trpo b(4, 2, cfg);
+        nets::hard_update(*b.policy(), *a.policy());
+        nets::hard_update(*b.value(), *a.value());
+        // acting draws from the trainer's stream: keep it out of a and b (same minibatches)
+        Trpo source(4, 2, cfg);
+        auto d = make_on_policy_data(source, 150, 4);  // two value minibatches, 128 + 22 rows
+        Metrics ma = a.update_batch(d.batch, d.rewards);
+        Metrics mb = oracle::trpo_update(b, d.batch, d.rewards);
+        const std::string where = std::string("relu=") +
+                                  (act == nets::Activation::kRelu ? "1" : "0") +
+                                  " shs_from_cg=" + (shs_from_cg ? "1" : "0") +
+                                  " fisher_stride=" + std::to_string(stride);
+        EXPECT_NEAR(metric(ma, "loss/policy"), metric(mb, "loss/policy"), 1e-6) << where;
+        EXPECT_NEAR(metric(ma, "trpo/kl"), metric(mb, "trpo/kl"), 1e-5) << where;
+        EXPECT_GT(metric(mb, "trpo/kl"), 0.0) << where << ": the oracle's step was rejected";
+        EXPECT_EQ(metric(ma, "trpo/step_fraction"), metric(mb, "trpo/step_fraction")) << where;
+        EXPECT_TRUE(at::allclose(nets::flat_parameters(*a.policy()),
+                                 nets::flat_parameters(*b.policy()), 1e-3, 1e-5))
+            << where;
+        EXPECT_NEAR(metric(ma, "loss/value"), metric(mb, "loss/value"),
+                    1e-6 * std::abs(metric(mb, "loss/value")))
+            << where;
+        EXPECT_TRUE(at::allclose(nets::flat_parameters(*a.value()),
+                                 nets::flat_parameters(*b.value()), 1e-4, 1e-6))
+            << where;
+      }
+    }
+  }
 }
 
 TEST_F(RlTest, TrpoUpdateThreadsDoNotChangeTheUpdate) {
@@ -557,49 +582,60 @@ TEST_F(RlTest, SacUpdateMovesTargetsByTau) {
   EXPECT_FALSE(sac.on_policy());
 }
 
-// the hand-written backward passes give autograd's update (up to float rounding), and the
-// update threads change nothing at all; with and without antithetic rows, uneven halves
-TEST_F(RlTest, SacAnalyticUpdateMatchesAutogradAndIgnoresThreads) {
-  for (bool antithetic : {true, false}) {
-    SacConfig cfg;
-    cfg.hidden = {32, 24};
-    cfg.antithetic = antithetic;
-    cfg.mean_log_std_penalty = 0.05;  // large enough for its gradient to matter here
-    cfg.analytic_gradients = false;
-    Sac reference(6, 3, cfg);
-    cfg.analytic_gradients = true;
-    Sac one(6, 3, cfg);
-    cfg.update_threads = 2;
-    Sac two(6, 3, cfg);
-    for (Sac* s : {&one, &two}) {
-      nets::hard_update(*s->policy(), *reference.policy());
-      nets::hard_update(*s->target_policy(), *reference.target_policy());
-      nets::hard_update(*s->critic(), *reference.critic());
-      nets::hard_update(*s->target_critic(), *reference.target_critic());
-    }
-    ReplayBuffer buf = make_buffer(6, 3, 500);
-    for (int u = 0; u < 3; ++u) {
-      TransitionBatch batch = buf.sample(65);  // odd: the actor's halves are 32 and 33 states
-      Metrics mr = reference.update_batch(batch, batch.reward);
-      Metrics m1 = one.update_batch(batch, batch.reward);
-      Metrics m2 = two.update_batch(batch, batch.reward);
-      for (const auto& kv : mr) {
-        EXPECT_NEAR(metric(m1, kv.first), kv.second, 1e-4 * (1 + std::abs(kv.second)))
-            << kv.first << " update " << u << " antithetic " << antithetic;
-        EXPECT_EQ(metric(m1, kv.first), metric(m2, kv.first)) << kv.first;
+// the hand-written backward passes of Sac::update_batch give the autograd oracle's update (up to
+// float rounding), and the update threads change nothing at all: on both activations the specs
+// use (relu: SAC's default; tanh), with a learned and a fixed temperature, with and without
+// antithetic rows, uneven halves
+TEST_F(RlTest, SacUpdateMatchesTheAutogradOracleAndIgnoresThreads) {
+  for (auto act : {nets::Activation::kRelu, nets::Activation::kTanh}) {
+    for (bool learn_alpha : {true, false}) {
+      for (bool antithetic : {true, false}) {
+        SacConfig cfg;
+        cfg.hidden = {32, 24};
+        cfg.activation = act;
+        cfg.learn_alpha = learn_alpha;
+        cfg.antithetic = antithetic;
+        cfg.mean_log_std_penalty = 0.05;  // large enough for its gradient to matter here
+        Sac reference(6, 3, cfg);         // updated by the oracle
+        Sac one(6, 3, cfg);
+        cfg.update_threads = 2;
+        Sac two(6, 3, cfg);
+        for (Sac* s : {&one, &two}) {
+          nets::hard_update(*s->policy(), *reference.policy());
+          nets::hard_update(*s->target_policy(), *reference.target_policy());
+          nets::hard_update(*s->critic(), *reference.critic());
+          nets::hard_update(*s->target_critic(), *reference.target_critic());
+        }
+        const std::string where =
+            std::string("relu=") + (act == nets::Activation::kRelu ? "1" : "0") +
+            " learn_alpha=" + (learn_alpha ? "1" : "0") + " antithetic=" + (antithetic ? "1" : "0");
+        ReplayBuffer buf = make_buffer(6, 3, 500);
+        for (int u = 0; u < 3; ++u) {
+          TransitionBatch batch = buf.sample(65);  // odd: the actor's halves are 32 and 33 states
+          Metrics mr = oracle::sac_update(reference, batch, batch.reward);
+          Metrics m1 = one.update_batch(batch, batch.reward);
+          Metrics m2 = two.update_batch(batch, batch.reward);
+          for (const auto& kv : mr) {
+            EXPECT_NEAR(metric(m1, kv.first), kv.second, 1e-4 * (1 + std::abs(kv.second)))
+                << kv.first << " update " << u << " " << where;
+            EXPECT_EQ(metric(m1, kv.first), metric(m2, kv.first)) << kv.first << " " << where;
+          }
+        }
+        auto params = [](Sac& s) {
+          return at::cat({nets::flat_parameters(*s.policy()), nets::flat_parameters(*s.critic()),
+                          nets::flat_parameters(*s.target_policy()),
+                          nets::flat_parameters(*s.target_critic()), s.log_alpha().detach()});
+        };
+        EXPECT_TRUE(at::allclose(params(one), params(reference), 1e-4, 1e-5))
+            << where << ": max difference "
+            << (params(one) - params(reference)).abs().max().item<double>();
+        EXPECT_TRUE(at::equal(params(one), params(two))) << where;
+        EXPECT_EQ(one.log_alpha().item<double>() != 0.0, learn_alpha) << where;
+        // the same random stream was used: the next action draws agree
+        const at::Tensor o = at::randn({4, 6});
+        EXPECT_TRUE(at::allclose(one.act(o, false), reference.act(o, false), 1e-4, 1e-5)) << where;
       }
     }
-    auto params = [](Sac& s) {
-      return at::cat({nets::flat_parameters(*s.policy()), nets::flat_parameters(*s.critic()),
-                      nets::flat_parameters(*s.target_policy()),
-                      nets::flat_parameters(*s.target_critic()), s.log_alpha().detach()});
-    };
-    EXPECT_TRUE(at::allclose(params(one), params(reference), 1e-4, 1e-5))
-        << "max difference " << (params(one) - params(reference)).abs().max().item<double>();
-    EXPECT_TRUE(at::equal(params(one), params(two)));
-    // the same random stream was used: the next action draws agree
-    const at::Tensor o = at::randn({4, 6});
-    EXPECT_TRUE(at::allclose(one.act(o, false), reference.act(o, false), 1e-4, 1e-5));
   }
   SacConfig bad;
   bad.update_threads = 0;

@@ -111,8 +111,8 @@ void bench_rl_updates(std::ostream& os) {
               t.cpu_ms)
        << fmt("  (all 80 epochs, %.3f ms/epoch)\n", t.median_ms / 80);
   }
-  // SAC: batch 256 of Humanoid size (376 / 17) from a replay buffer; autograd, then the
-  // analytic passes on one and two update threads
+  // SAC: batch 256 of Humanoid size (376 / 17) from a replay buffer; the update on one and two
+  // update threads
   {
     const int64_t n = 5000;
     ReplayBuffer buf(n, 376, 17);
@@ -122,20 +122,17 @@ void bench_rl_updates(std::ostream& os) {
     buf.add(obs.data_ptr<float>(), act.data_ptr<float>(), rew.data_ptr<float>(),
             next.data_ptr<float>(), flags.data(), flags.data(), nullptr, n);
     EnvReward reward;
-    const std::vector<std::pair<bool, int>> sac_cases = {{false, 1}, {true, 1}, {true, 2}};
-    for (const auto& [analytic, threads] : sac_cases) {
+    const std::vector<int> sac_threads = {1, 2};
+    for (const int threads : sac_threads) {
       algo::SacConfig cfg;
-      cfg.analytic_gradients = analytic;
       cfg.update_threads = threads;
       algo::Sac sac(376, 17, cfg);
       Metrics last;
       Timing t = time_it([&] { last = sac.update(buf, reward); }, 5, 50);
       os << fmt("  sac update    256 x 376/17     %8.2f ms  [%6.2f] {%6.2f}", t.median_ms, t.min_ms,
                 t.cpu_ms)
-         << (analytic ? (threads == 1 ? "  (analytic passes, 1 update thread; target <= 3 ms)\n"
-                                      : "  (analytic passes, 2 update threads)\n")
-                      : "  (autograd, 1 update thread)\n");
-      if (analytic) print_phases(os, last);
+         << (threads == 1 ? "  (1 update thread; target <= 3 ms)\n" : "  (2 update threads)\n");
+      print_phases(os, last);
     }
     const double macs = sac_update_macs(376, 17, {100, 100}, 256, 2);
     os << fmt("      matmul floor: %.0f MFLOP = %.2f ms on one thread\n", 2 * macs / 1e6,
