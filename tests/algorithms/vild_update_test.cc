@@ -720,7 +720,12 @@ TEST_F(VildUpdateTest, SaveLoadRestoresEverythingAnUpdateUses) {
   b.load(in);
   EXPECT_TRUE(b.pretrain().empty());  // pre-training is not repeated after a resume
   const Metrics ma = a->update(agent, t, 3), mb = b.update(agent, t, 3);
-  for (size_t i = 0; i < ma.size(); ++i) EXPECT_EQ(ma[i].second, mb[i].second) << ma[i].first;
+  ASSERT_EQ(ma.size(), mb.size());
+  for (size_t i = 0; i < ma.size(); ++i) {
+    EXPECT_EQ(ma[i].first, mb[i].first);
+    if (ma[i].first.rfind("time/", 0) == 0) continue;  // the parts' wall times
+    EXPECT_EQ(ma[i].second, mb[i].second) << ma[i].first;
+  }
   const std::vector<std::pair<torch::nn::Module*, torch::nn::Module*>> modules = {
       {a->posterior().get(), b.posterior().get()},
       {a->noise().get(), b.noise().get()},

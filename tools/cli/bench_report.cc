@@ -1,6 +1,7 @@
 // the side-by-side report of `vild bench vild|rl` (declared in tools/bench/bench_report.h)
 #include "tools/bench/bench_report.h"
 
+#include <algorithm>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -81,13 +82,13 @@ void BenchReport::print(std::ostream& os) const {
     os << "  authors' code: " << options_.peer_file
        << (peer_machine_.empty() ? "" : " (" + peer_machine_ + ")")
        << "; ratio = authors' ms / ours (times faster), at the same thread count\n";
-  os << fmt::format("  {:<52} {:>9} {:>9}", "median wall ms per call", "1 thread", "2 threads");
+  os << fmt::format("  {:<60} {:>9} {:>9}", "median wall ms per call", "1 thread", "2 threads");
   if (peer) os << fmt::format(" | {:>9} {:>9} {:>7} {:>7}", "authors 1", "authors 2", "ratio 1",
                               "ratio 2");
   os << "\n";
   for (const auto& f : figures_) {
     const std::string name = f.part ? "  " + f.what : f.what;
-    os << fmt::format("  {:<52} {:>9} {:>9}", name.substr(0, 52), ms_text(f.ms_1),
+    os << fmt::format("  {:<60} {:>9} {:>9}", name.substr(0, 60), ms_text(f.ms_1),
                       ms_text(f.ms_2));
     if (peer && !f.part) {
       const double p1 = peer_ms(f.key, 1), p2 = peer_ms(f.key, 2);
@@ -112,7 +113,7 @@ std::string BenchReport::json() const {
   std::string parent;
   for (const auto& f : figures_) {
     nlohmann::ordered_json e;
-    e["what"] = f.what;
+    e["what"] = f.what.substr(std::min(f.what.find_first_not_of(' '), f.what.size()));
     e["ms_1_thread"] = num(f.ms_1);
     e["ms_2_threads"] = num(f.ms_2);
     if (f.part) {

@@ -172,7 +172,7 @@ void bench_rl_updates(std::ostream& os, const BenchOptions& options) {
   for (int threads : options.threads) {
     VILD_CHECK(threads == 1 || threads == 2, "--threads: ", threads,
                " is not a setting this benchmark times; expected 1 and/or 2");
-    at::set_num_threads(threads);
+    at::set_num_threads(1);  // the second thread is an update thread (see bench_vild.cc)
     at::manual_seed(0);
     time_trainers(figs, threads);
   }
@@ -182,7 +182,7 @@ void bench_rl_updates(std::ostream& os, const BenchOptions& options) {
   at::set_num_threads(threads_before);
   for (const auto& f : figs.all) report.add(f);
   const algo::TrpoConfig tc;
-  report.note(std::string("threads: torch intra-op threads and the TRPO / SAC update threads; "
+  report.note(std::string("threads: the TRPO / SAC update threads (torch intra-op threads 1); "
                           "malloc tuning ") +
               (tuned ? "on" : "unavailable"));
   report.note(fmt("best single-thread sgemm here: %.1f GFLOP/s (kernel ", gflops) +

@@ -142,7 +142,7 @@ void time_on_policy(Figures& out, int threads, bool breakdown) {
         },
         1, 7);
     out.set("iter_vild_trpo_halfcheetah_" + phase,
-            fmt::format("on-policy update {} (5 x VILD q_step {} + TRPO, 1000 x 17/6)", phase,
+            fmt::format("{} on-policy update: 5 x VILD (q_step {}) + TRPO", phase,
                         vild.q_step_at(step)),
             threads, full.median_ms);
     if (breakdown) {
@@ -157,7 +157,7 @@ void time_on_policy(Figures& out, int threads, bool breakdown) {
     }
     const Timing one = time_it([&] { vild.update(b, trpo, step); }, 1, 9);
     out.set(early ? "vild_update_d_early_q10_halfcheetah" : "vild_update_d_late_q1_halfcheetah",
-            fmt::format("  one VILD update (q_step {}, 256 demo rows, 1000 agent rows)",
+            fmt::format("  one VILD update (q_step {}, 1000 agent rows)",
                         vild.q_step_at(step)),
             threads, one.median_ms);
   }
@@ -213,7 +213,7 @@ void time_off_policy(Figures& out, int threads, bool breakdown) {
         3, 31);
     const Timing adam_sac =
         adam_step_time(cat_params({sac.policy()->parameters(), sac.critic()->parameters()}), 3, 31);
-    out.set(k + "adam", "  Adam steps in these (reward + q_psi + omega, SAC actor + critic)",
+    out.set(k + "adam", "  of these, the Adam steps (VILD's three, SAC's two)",
             threads, adam_il.median_ms + adam_sac.median_ms, true);
   }
   out.set("vild_update_d_offpolicy_q1_humanoid", "  VILD update alone (q_step 1)", threads,
@@ -245,15 +245,17 @@ void bench_vild_updates(std::ostream& os, const BenchOptions& options) {
   for (int threads : options.threads) {
     VILD_CHECK(threads == 1 || threads == 2, "--threads: ", threads,
                " is not a setting this benchmark times; expected 1 and/or 2");
-    // both the intra-op threads and the trainers' update threads (TRPO, SAC)
-    at::set_num_threads(threads);
+    // the second thread goes to the trainers' update threads (TRPO, SAC: vild::TaskPool); torch's
+    // intra-op threads stay at 1, which these small tensors run fastest on (2 intra-op threads
+    // measured slower in every figure)
+    at::set_num_threads(1);
     at::manual_seed(0);
     time_on_policy(figs, threads, options.breakdown);
     time_off_policy(figs, threads, options.breakdown);
   }
   at::set_num_threads(threads_before);
   for (const auto& f : figs.all()) report.add(f);
-  report.note(fmt::format("threads: torch intra-op threads and the TRPO / SAC update threads; malloc "
+  report.note(fmt::format("threads: the TRPO / SAC update threads (torch intra-op threads 1); malloc "
                           "tuning {}",
                           tuned ? "on" : "unavailable"));
   report.note(fmt::format(
