@@ -345,6 +345,7 @@ struct RunLoop::Impl {
     rd.create();
     StopSignalScope stop_scope;  // Ctrl-C / SIGTERM: checkpoint at the next step, then Interrupted
     resumed = resume;
+    t_start = now_seconds();  // wall_s counts q_psi's pre-training and the checkpoint's loading
     if (resume) {
       read_checkpoint();
       last_logged_step = last_csv_step(rd.progress_csv());
@@ -352,7 +353,6 @@ struct RunLoop::Impl {
       body.start_fresh();
     }
     csv = std::make_unique<CsvLogger>(rd.progress_csv(), columns(), resume);
-    t_start = now_seconds();
     ProgressLine line(cfg.progress);
     double last_line = -1;
     for (;;) {
@@ -399,7 +399,7 @@ struct RunLoop::Impl {
     sum.steps = step;
     sum.wall_s = wall();
     sum.evals = evals;
-    sum.time = time().parts();
+    sum.time = time().ordered();
     sum.time_off_thread = off_thread();
     const size_t k = std::min(evals.size(), static_cast<size_t>(std::max(1, cfg.final_window)));
     std::vector<double> means;

@@ -28,6 +28,29 @@ void TimeAccount::add_metric_times(const std::string& part, const Metrics& metri
   }
 }
 
+TimeAccount::Parts TimeAccount::ordered() const {
+  static const std::vector<std::string> kOrder = {
+      "pretrain",      "action_sampling", "env_step",   "storing",
+      "buffer_sample", "reward_update",   "rl_update",  "update",
+      "evaluation",    "evaluation_wait", "checkpoint", "logging"};
+  auto top = [](const std::string& name) { return name.substr(0, name.find('.')); };
+  auto rank = [&](const std::string& name) {
+    const auto it = std::find(kOrder.begin(), kOrder.end(), top(name));
+    if (it != kOrder.end()) return static_cast<size_t>(it - kOrder.begin());
+    for (size_t i = 0; i < parts_.size(); ++i)  // unknown parts: first-seen order, after these
+      if (top(parts_[i].first) == top(name)) return kOrder.size() + i;
+    return kOrder.size() + parts_.size();
+  };
+  Parts out = parts_;
+  std::stable_sort(out.begin(), out.end(), [&](const auto& a, const auto& b) {
+    const size_t ra = rank(a.first), rb = rank(b.first);
+    if (ra != rb) return ra < rb;
+    // the part itself before its sub-parts
+    return a.first.find('.') == std::string::npos && b.first.find('.') != std::string::npos;
+  });
+  return out;
+}
+
 double TimeAccount::seconds(const std::string& part) const {
   for (const auto& [name, s] : parts_)
     if (name == part) return s;

@@ -24,7 +24,12 @@ class TimeAccount {
   /// "time/update_ms" (the whole update, which the caller times itself as `part`)
   void add_metric_times(const std::string& part, const Metrics& metrics);
 
+  /// in first-seen order
   const Parts& parts() const { return parts_; }
+  /// in the order of a step (pretrain, action_sampling, env_step, storing, buffer_sample,
+  /// reward_update, rl_update, update, evaluation, evaluation_wait, checkpoint, logging; others
+  /// after them), each part's sub-parts right after it
+  Parts ordered() const;
   double seconds(const std::string& part) const;  // 0 if never added
   /// the sum of the undotted parts but `exclude` (time that is not on the loop thread)
   double top_level_sum(const std::vector<std::string>& exclude = {}) const;

@@ -1,4 +1,7 @@
 // vild/time_account.h: the parts of a run's time and their printed breakdown
+#include <string>
+#include <vector>
+
 #include <gtest/gtest.h>
 
 #include "vild/time_account.h"
@@ -27,6 +30,18 @@ TEST(TimeAccount, AddsPartsAndTakesSubPartsFromUpdateMetrics) {
   // sub-parts are inside their part: only the undotted parts add up
   EXPECT_DOUBLE_EQ(t.top_level_sum(), 4.0);
   EXPECT_DOUBLE_EQ(t.top_level_sum({"rl_update"}), 2.0);
+}
+
+TEST(TimeAccount, OrderedFollowsAStepWithSubPartsAfterTheirPart) {
+  TimeAccount t;
+  for (const char* p : {"evaluation", "mystery", "rl_update.cg", "logging", "rl_update",
+                        "env_step", "pretrain", "rl_update.gae"})
+    t.add(p, 1.0);
+  std::vector<std::string> names;
+  for (const auto& [n, s] : t.ordered()) names.push_back(n);
+  EXPECT_EQ(names, (std::vector<std::string>{"pretrain", "env_step", "rl_update", "rl_update.cg",
+                                             "rl_update.gae", "evaluation", "logging",
+                                             "mystery"}));
 }
 
 TEST(TimeAccount, BreakdownShowsSharesSubPartsAndTheRest) {
