@@ -15,9 +15,19 @@ constexpr int kSpinIterations = 4000;
 
 // the caller measures both ways of running (kEpochRuns runs each: on the threads, then on the
 // caller alone) and keeps the faster for 1, 2, 4 ... kMaxExploitEpochs epochs while it keeps
-// winning, then measures again
+// winning, but at most kMaxExploitNs, then measures again. The long exploitation keeps the
+// measurement of the losing way cheap where runs are short (Pendulum: 32 runs on the threads
+// cost as much as ~300 on the caller, and 2048 exploited runs made 2 threads 17% slower than 1);
+// the time cap keeps the pool adapting within half a second where runs are long.
 constexpr int kEpochRuns = 32;
-constexpr int kMaxExploitEpochs = 64;
+constexpr int kMaxExploitEpochs = 2048;
+constexpr int64_t kMaxExploitNs = 500'000'000;
+
+inline int64_t now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -140,6 +150,7 @@ void ThreadPool::next_phase() {
       serial_ = caller_wins;
       phase_ = Phase::kExploit;
       exploit_left_ = exploit_epochs_ * kEpochRuns;
+      exploit_start_ns_ = now_ns();
       break;
     }
     case Phase::kExploit:
@@ -157,7 +168,10 @@ void ThreadPool::run(int num_tasks, const std::function<void(int)>& fn) {
   }
   using Clock = std::chrono::steady_clock;
   if (phase_ == Phase::kExploit) {
-    if (--exploit_left_ <= 0) next_phase();  // this run still goes the exploited way
+    // (the clock every 64 runs: a run can take less than a microsecond)
+    if (--exploit_left_ <= 0 ||
+        ((exploit_left_ & 63) == 0 && now_ns() - exploit_start_ns_ > kMaxExploitNs))
+      next_phase();  // this run still goes the exploited way
     if (phase_ != Phase::kExploit ? serial_won_ : serial_) {
       run_serial(num_tasks, fn);
     } else {

@@ -21,9 +21,9 @@ namespace vild::envs {
 /// held up when the OS preempts its thread mid-task (a timeslice is milliseconds), and tasks of a
 /// fraction of a microsecond (Pendulum) cost more to hand over than to run: so the caller
 /// measures, 32 runs each, the time per task on the threads and on the caller alone, keeps the
-/// faster for 32, 64, ... up to 2048 runs while it keeps winning, and measures again (on the
-/// caller alone, the workers sleep and leave the cores to other processes). The exception of the
-/// lowest failing task is rethrown on the caller's thread after every task has finished. Tasks
+/// faster for 32, 64, ... up to 65536 runs (at most half a second) while it keeps winning, and
+/// measures again (on the caller alone, the workers sleep and leave the cores to other
+/// processes). The exception of the lowest failing task is rethrown on the caller's thread after every task has finished. Tasks
 /// must not wait for each other (a 1-thread pool, or runs on the caller alone, never finish).
 class ThreadPool {
  public:
@@ -69,6 +69,7 @@ class ThreadPool {
   double ns_per_task_[2] = {0, 0};  // last measured: on the threads, on the caller alone
   int exploit_epochs_ = 1;          // length of the current exploitation, in measurement epochs
   int exploit_left_ = 0;            // runs left in it
+  int64_t exploit_start_ns_ = 0;    // when it began (steady clock)
   std::exception_ptr error_;
 };
 
