@@ -155,8 +155,20 @@ TEST(Train, AsyncEvaluationLogsTheSameRowsAndResumes) {
   std::string half_cmd = trpo + "--async-eval on --out " + half;
   half_cmd.replace(half_cmd.find("--steps 4000"), 12, "--steps 2000");
   ASSERT_EQ(run_vild(half_cmd).exit_code, 0);
+  const double half_rl =
+      read_json_file(RunDir{half}.summary_json()).at("time").at("rl_update_s").get<double>();
   ASSERT_EQ(run_vild("train --resume " + half + " --steps 4000 --quiet").exit_code, 0);
   EXPECT_EQ(deterministic_rows(RunDir{half}.progress_csv()), rows);
+  // the time account: the asynchronous evaluation is off the loop's thread, in place it is not;
+  // a resumed run keeps adding to the account of the first part
+  const Json t_on = read_json_file(RunDir{on}.summary_json()).at("time");
+  const Json t_off = read_json_file(RunDir{off}.summary_json()).at("time");
+  EXPECT_EQ(t_on.at("off_thread"), Json::array({"evaluation"})) << t_on.dump();
+  EXPECT_TRUE(t_on.contains("evaluation_wait_s")) << t_on.dump();
+  EXPECT_FALSE(t_off.contains("off_thread")) << t_off.dump();
+  EXPECT_FALSE(t_off.contains("evaluation_wait_s")) << t_off.dump();
+  EXPECT_GT(read_json_file(RunDir{half}.summary_json()).at("time").at("rl_update_s").get<double>(),
+            half_rl);
 
   const std::string sac_off = fresh_dir("async_soff"), sac_on = fresh_dir("async_son");
   ASSERT_EQ(run_vild(std::string(kSmallSac) + " --async-eval off --out " + sac_off).exit_code, 0);
