@@ -6,6 +6,7 @@
 #include <cmath>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace vild::bench {
@@ -27,10 +28,18 @@ struct Figure {
 
 class BenchReport {
  public:
+  /// throws vild::Error when options.threads holds a setting other than 1 and 2
   BenchReport(std::string title, BenchOptions options);
   /// reads the peer JSON (throws vild::Error naming the file and what is wrong with it)
   void load_peer();
   void add(Figure f) { figures_.push_back(std::move(f)); }
+  /// the figure `key` at `threads` (1 or 2): added in the order first seen, filled for each
+  /// thread setting
+  void set(const std::string& key, const std::string& what, int threads, double ms,
+           bool part = false);
+  /// an update's "time/<phase>_ms" metrics (but time/update_ms) as parts "<key>.<phase>"
+  void set_phases(const std::string& key, const std::string& label, int threads,
+                  const std::vector<std::pair<std::string, double>>& metrics);
   void note(std::string line) { notes_.push_back(std::move(line)); }
   /// the table (figures, the peer's figure and ratio peer / ours for each thread setting)
   void print(std::ostream& os) const;

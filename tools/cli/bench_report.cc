@@ -15,7 +15,32 @@
 namespace vild::bench {
 
 BenchReport::BenchReport(std::string title, BenchOptions options)
-    : title_(std::move(title)), options_(std::move(options)) {}
+    : title_(std::move(title)), options_(std::move(options)) {
+  for (int threads : options_.threads)
+    VILD_CHECK(threads == 1 || threads == 2, "--threads: ", threads,
+               " is not a setting the benchmarks time; expected 1 and/or 2");
+}
+
+void BenchReport::set(const std::string& key, const std::string& what, int threads, double ms,
+                      bool part) {
+  auto it = std::find_if(figures_.begin(), figures_.end(),
+                         [&](const Figure& f) { return f.key == key; });
+  if (it == figures_.end()) {
+    Figure f;
+    f.key = key, f.what = what, f.part = part;
+    it = figures_.insert(figures_.end(), f);
+  }
+  (threads == 1 ? it->ms_1 : it->ms_2) = ms;
+}
+
+void BenchReport::set_phases(const std::string& key, const std::string& label, int threads,
+                             const std::vector<std::pair<std::string, double>>& metrics) {
+  for (const auto& [name, ms] : metrics) {
+    if (name.rfind("time/", 0) != 0 || name == "time/update_ms" || name.size() < 9) continue;
+    const std::string phase = name.substr(5, name.size() - 8);
+    set(key + "." + phase, label + " " + phase + " (last update)", threads, ms, true);
+  }
+}
 
 void BenchReport::load_peer() {
   if (options_.peer_file.empty()) return;

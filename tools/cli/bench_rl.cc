@@ -50,32 +50,7 @@ TransitionBatch on_policy_batch(RlTrainer& t, int64_t n, int obs_dim) {
   return b;
 }
 
-// the figures in the order of the first thread setting, each filled for every setting
-struct Figures {
-  std::vector<Figure> all;
-  void set(const std::string& key, const std::string& what, int threads, double ms,
-           bool part = false) {
-    for (auto& f : all) {
-      if (f.key == key) {
-        (threads == 1 ? f.ms_1 : f.ms_2) = ms;
-        return;
-      }
-    }
-    Figure f;
-    f.key = key, f.what = what, f.part = part;
-    (threads == 1 ? f.ms_1 : f.ms_2) = ms;
-    all.push_back(f);
-  }
-  // the update's "time/<phase>_ms" metrics (but the total) as parts of `key`
-  void phases(const std::string& key, const std::string& trainer, int threads, const Metrics& m) {
-    for (const auto& [name, v] : m)
-      if (name.rfind("time/", 0) == 0 && name != "time/update_ms")
-        set(key + "." + name.substr(5, name.size() - 8),
-            trainer + " " + name.substr(5, name.size() - 8) + " (last update)", threads, v, true);
-  }
-};
-
-void time_trainers(Figures& out, int threads) {
+void time_trainers(BenchReport& out, int threads) {
   // TRPO: 1000 rows of HalfCheetah size (17 / 6); reference settings, then the subsampled Fisher
   for (int stride : {1, 5}) {
     algo::TrpoConfig cfg;
@@ -91,7 +66,7 @@ void time_trainers(Figures& out, int threads) {
             stride == 1 ? "TRPO update, 1000 x 17/6 (reference full-batch Fisher)"
                         : "TRPO update, 1000 x 17/6, fisher_stride 5 (a deviation)",
             threads, t.median_ms);
-    if (stride == 1) out.phases(key, "TRPO", threads, last);
+    if (stride == 1) out.set_phases(key, "TRPO", threads, last);
   }
   // PPO: LunarLander sizes (8 / 2, relu), 1000 rows, all 80 full-batch epochs (as the
   // reference's run, whose KL never triggered the early stop)
@@ -121,7 +96,7 @@ void time_trainers(Figures& out, int threads) {
     const Timing t = time_it([&] { last = sac.update(buf, reward); }, 5, 50);
     out.set("sac_update_humanoid_256", "SAC update, batch 256 x 376/17 (with the sample)",
             threads, t.median_ms);
-    out.phases("sac_update_humanoid_256", "SAC", threads, last);
+    out.set_phases("sac_update_humanoid_256", "SAC", threads, last);
     out.set("replay_sample_humanoid_256", "replay buffer sample, 256 x 376/17", threads,
             time_it([&] { buf.sample(256); }, 5, 200).median_ms);
   }
@@ -168,19 +143,15 @@ void bench_rl_updates(std::ostream& os, const BenchOptions& options) {
   report.load_peer();
   const int threads_before = at::get_num_threads();
   const double gflops = best_sgemm_gflops();
-  Figures figs;
   for (int threads : options.threads) {
-    VILD_CHECK(threads == 1 || threads == 2, "--threads: ", threads,
-               " is not a setting this benchmark times; expected 1 and/or 2");
     at::set_num_threads(1);  // the second thread is an update thread (see bench_vild.cc)
     at::manual_seed(0);
-    time_trainers(figs, threads);
+    time_trainers(report, threads);
   }
   at::set_num_threads(1);
   const std::vector<std::string> act_lines = options.json ? std::vector<std::string>{}
                                                           : batched_act_lines();
   at::set_num_threads(threads_before);
-  for (const auto& f : figs.all) report.add(f);
   const algo::TrpoConfig tc;
   report.note(std::string("threads: the TRPO / SAC update threads (torch intra-op threads 1); "
                           "malloc tuning ") +

@@ -98,31 +98,7 @@ std::vector<at::Tensor> cat_params(std::initializer_list<std::vector<at::Tensor>
   return all;
 }
 
-// the figures in the order of the first thread setting, each filled for every setting
-class Figures {
- public:
-  void set(const std::string& key, const std::string& what, int threads, double ms,
-           bool part = false) {
-    for (auto& f : figs_) {
-      if (f.key == key) {
-        (threads == 1 ? f.ms_1 : f.ms_2) = ms;
-        return;
-      }
-    }
-    Figure f;
-    f.key = key;
-    f.what = what;
-    f.part = part;
-    (threads == 1 ? f.ms_1 : f.ms_2) = ms;
-    figs_.push_back(f);
-  }
-  const std::vector<Figure>& all() const { return figs_; }
-
- private:
-  std::vector<Figure> figs_;
-};
-
-void time_on_policy(Figures& out, int threads, bool breakdown) {
+void time_on_policy(BenchReport& out, int threads, bool breakdown) {
   const int64_t max_steps = 5000000;
   algo::TrpoConfig tc;
   tc.update_threads = threads;
@@ -170,7 +146,7 @@ void time_on_policy(Figures& out, int threads, bool breakdown) {
           time_it([&] { trpo.update_batch(b, b.reward); }, 1, 9).median_ms);
 }
 
-void time_off_policy(Figures& out, int threads, bool breakdown) {
+void time_off_policy(BenchReport& out, int threads, bool breakdown) {
   algo::SacConfig sc;
   sc.update_threads = threads;
   algo::Sac sac(376, 17, sc);
@@ -241,20 +217,16 @@ void bench_vild_updates(std::ostream& os, const BenchOptions& options) {
   auto vild_floor = [&](int64_t od, int64_t ad, double agent, int q_step, bool state_std) {
     return floor_ms(vild_update_macs(od, ad, 10, {100, 100}, 256, agent, q_step, state_std), gflops);
   };
-  Figures figs;
   for (int threads : options.threads) {
-    VILD_CHECK(threads == 1 || threads == 2, "--threads: ", threads,
-               " is not a setting this benchmark times; expected 1 and/or 2");
     // the second thread goes to the trainers' update threads (TRPO, SAC: vild::TaskPool); torch's
     // intra-op threads stay at 1, which these small tensors run fastest on (2 intra-op threads
     // measured slower in every figure)
     at::set_num_threads(1);
     at::manual_seed(0);
-    time_on_policy(figs, threads, options.breakdown);
-    time_off_policy(figs, threads, options.breakdown);
+    time_on_policy(report, threads, options.breakdown);
+    time_off_policy(report, threads, options.breakdown);
   }
   at::set_num_threads(threads_before);
-  for (const auto& f : figs.all()) report.add(f);
   report.note(fmt::format("threads: the TRPO / SAC update threads (torch intra-op threads 1); malloc "
                           "tuning {}",
                           tuned ? "on" : "unavailable"));
