@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/test_skip.h"
 #include "tests/tools/test_util.h"
 #include "vild/run_dir.h"
 
@@ -75,13 +76,29 @@ INSTANTIATE_TEST_SUITE_P(V1, OldRunResumes,
 
 // fresh runs give the progress.csv (wall-clock columns aside) that the version before the
 // redesign wrote for the same command (tests/tools/fixtures/v1_progress/<name>.csv; the fixtures
-// above cover InfoGAIL/TRPO and BC-D through their expected.csv)
+// above cover InfoGAIL/TRPO and BC-D through their expected.csv). `${demos}` in a command stands
+// for the authors' ten Pendulum demonstration files; the imitation fixtures were recorded by the
+// build of c605f01 (the last commit before the redesign) with /work/shared as the shared folder.
 class OldRunReproduces : public ::testing::TestWithParam<Case> {};
+
+std::string with_demos(std::string command) {
+  const std::string key = "${demos}";
+  const std::string demos = std::string("--demos '") + VILD_SHARED_DIR +
+                            "/datasets/vild/TRAJ_h5/Pendulum-v0/Pendulum-v0_TRAJ-N1000_normal*.h5'";
+  for (size_t p = command.find(key); p != std::string::npos; p = command.find(key))
+    command.replace(p, key.size(), demos);
+  return command;
+}
 
 TEST_P(OldRunReproduces, ProgressBytes) {
   const Case c = GetParam();
+  const std::string command = with_demos(c.command);
+  if (command != c.command &&
+      !fs::exists(fs::path(VILD_SHARED_DIR) /
+                  "datasets/vild/TRAJ_h5/Pendulum-v0/Pendulum-v0_TRAJ-N1000_normal0.01.h5"))
+    VILD_SKIP_OR_FAIL(VILD_SHARED_DIR << ": the authors' Pendulum data not found");
   const std::string dir = fresh_dir(std::string("fresh_") + c.name);
-  const auto r = run_vild(std::string(c.command) +
+  const auto r = run_vild(command +
                           " --env Pendulum-v0 --seed 3 --eval-episodes 2 --quiet "
                           "--checkpoint-interval-s 0 --out " +
                           dir);
@@ -102,6 +119,26 @@ INSTANTIATE_TEST_SUITE_P(
                       Case{"sac",
                            "train --algo sac --sac.random-steps 300 --sac.update-after 300 "
                            "--sac.batch-size 64 --eval-every 200 --steps 1000"}),
+    [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.name); });
+
+// every imitation method and the BC family through the same comparison (label slow)
+INSTANTIATE_TEST_SUITE_P(
+    V1Methods, OldRunReproduces,
+    ::testing::Values(
+        Case{"vild_is",
+             "train --algo trpo --method vild --is truncated ${demos} --eval-every 500 --steps 3000"},
+        Case{"vild_nois",
+             "train --algo trpo --method vild --is none ${demos} --eval-every 500 --steps 3000"},
+        Case{"meirl", "train --algo trpo --method meirl ${demos} --eval-every 500 --steps 3000"},
+        Case{"gail", "train --algo trpo --method gail ${demos} --eval-every 500 --steps 3000"},
+        Case{"airl", "train --algo trpo --method airl ${demos} --eval-every 500 --steps 3000"},
+        Case{"vail", "train --algo trpo --method vail ${demos} --eval-every 500 --steps 3000"},
+        Case{"vild_sac",
+             "train --algo sac --method vild --is truncated ${demos} --sac.random-steps 300 "
+             "--sac.update-after 300 --sac.batch-size 64 --eval-every 200 --steps 1000"},
+        Case{"gail_ppo", "train --algo ppo --method gail ${demos} --eval-every 500 --steps 3000"},
+        Case{"bc", "bc --method bc ${demos} --eval-every 100 --steps 400"},
+        Case{"coteaching", "bc --method coteaching ${demos} --eval-every 100 --steps 400"}),
     [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.name); });
 
 TEST(OldRunResumes, UnknownFormatIsRefusedNamingTheVersions) {
