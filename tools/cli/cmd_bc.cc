@@ -1,12 +1,11 @@
 // `vild bc`: the supervised baselines BC, Co-teaching and BC-D (reference_spec §6) on the
 // demonstrations, evaluated and logged like `vild train` (the skeleton they share:
 // tools/cli/run_command.h; the loop: vild/supervised_loop.h)
+#include <CLI/CLI.hpp>
 #include <iostream>
 
-#include <CLI/CLI.hpp>
-
 #include "tools/cli/cli.h"
-#include "tools/cli/strict_values.h"
+#include "tools/cli/run_command.h"
 #include "tools/cli/train_options.h"
 #include "vild/seeding.h"
 #include "vild/supervised_loop.h"
@@ -33,17 +32,17 @@ TrainSummary train_supervised(const BcOptions& o, RunSetup& run) {
 }  // namespace
 
 void add_bc_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "bc", "Supervised baselines on the demonstrations: BC, Co-teaching, BC-D (reference_spec 6)");
+  RunCommand run;
   auto o = std::make_shared<BcOptions>();
-  add_bc_options(*cmd, *o);
-  apply_strict_values(*cmd);  // integer ranges in plain numbers (tools/cli/strict_values.h)
-  cmd->callback([o, cmd] {
-    run_command(
-        *cmd, *o, o->loop, /*load_demos=*/true, nullptr,
-        [&](RunSetup& run) { return train_supervised(*o, run); }, o->method + " " + o->loop.env_id,
-        ", test action " + o->test_action);
-  });
+  run.add_options = [o](CLI::App& cmd) { add_bc_options(cmd, *o); };
+  run.load_demos = [] { return true; };  // --demos is required
+  run.build = [o](RunSetup& setup) { return train_supervised(*o, setup); };
+  run.label = [o] { return o->method + " " + o->loop.env_id; };
+  run.note = [o] { return ", test action " + o->test_action; };
+  add_run_command(
+      app, "bc",
+      "Supervised baselines on the demonstrations: BC, Co-teaching, BC-D (reference_spec 6)", *o,
+      o->loop, std::move(run));
 }
 
 }  // namespace vild::cli

@@ -1,12 +1,11 @@
 // `vild train`: RL (and, with --method, imitation) on the env pool, logged to a run directory
 // (the skeleton it shares with `vild bc`: tools/cli/run_command.h)
-#include <iostream>
-
 #include <CLI/CLI.hpp>
+#include <iostream>
 
 #include "envs/registry.h"
 #include "tools/cli/cli.h"
-#include "tools/cli/strict_values.h"
+#include "tools/cli/run_command.h"
 #include "tools/cli/train_options.h"
 #include "vild/reward_learner.h"
 #include "vild/seeding.h"
@@ -45,17 +44,18 @@ TrainSummary train(const TrainOptions& o, RunSetup& run) {
 }  // namespace
 
 void add_train_command(CLI::App& app) {
-  auto* cmd = app.add_subcommand(
-      "train", "Train a policy: RL with the env's reward, or imitation (--method) from --demos");
   auto o = std::make_shared<TrainOptions>();
-  add_train_options(*cmd, *o);
-  apply_strict_values(*cmd);  // integer ranges in plain numbers (tools/cli/strict_values.h)
-  cmd->callback([o, cmd] {
-    run_command(
-        *cmd, *o, o->loop, /*load_demos=*/o->method != "rl", [&] { finalize_train_options(*o); },
-        [&](RunSetup& run) { return train(*o, run); },
-        (o->method == "rl" ? "" : o->method + " + ") + o->algo + " " + o->loop.env_id, "");
-  });
+  RunCommand run;
+  run.add_options = [o](CLI::App& cmd) { add_train_options(cmd, *o); };
+  run.load_demos = [o] { return o->method != "rl"; };
+  run.finalize = [o] { finalize_train_options(*o); };
+  run.build = [o](RunSetup& setup) { return train(*o, setup); };
+  run.label = [o] {
+    return (o->method == "rl" ? "" : o->method + " + ") + o->algo + " " + o->loop.env_id;
+  };
+  add_run_command(app, "train",
+                  "Train a policy: RL with the env's reward, or imitation (--method) from --demos",
+                  *o, o->loop, std::move(run));
 }
 
 }  // namespace vild::cli

@@ -11,6 +11,8 @@
 
 #include "envs/registry.h"
 #include "tools/cli/cli.h"
+#include "tools/cli/strict_values.h"
+#include "vild/error.h"
 #include "vild/run_lock.h"
 #include "vild/seeding.h"
 #include "vild/time_account.h"
@@ -161,9 +163,9 @@ std::vector<std::string> with_resume_config(const std::vector<std::string>& args
   return more;
 }
 
-void run_command(CLI::App& cmd, RunOptions& o, RunConfig& loop, bool load_demos,
-                 const std::function<void()>& finalize, const RunBuilder& build,
-                 const std::string& label, const std::string& note) {
+namespace {
+
+void run_command(CLI::App& cmd, RunOptions& o, RunConfig& loop, const RunCommand& command) {
   check_env_id("--env", loop.env_id);
   RunSetup run;
   run.resume = !o.resume.empty();
@@ -172,7 +174,7 @@ void run_command(CLI::App& cmd, RunOptions& o, RunConfig& loop, bool load_demos,
   if (run.resume &&
       std::filesystem::weakly_canonical(o.out) != std::filesystem::weakly_canonical(o.resume))
     throw UsageError("--resume and --out name different directories");
-  if (finalize) finalize();
+  if (command.finalize) command.finalize();
   run.dir = RunDir{o.out};
   if (!run.resume && file_exists(run.dir.latest_checkpoint()))
     throw UsageError("--out '" + o.out + "' already holds a run; continue it with --resume " +
@@ -184,7 +186,7 @@ void run_command(CLI::App& cmd, RunOptions& o, RunConfig& loop, bool load_demos,
   seed_torch(derive_seed(loop.seed, "torch"));
   run.extra_summary = Json::object();
   run.extra_summary["config"] = read_text_file(run.dir.config());
-  if (load_demos) {
+  if (command.load_demos()) {
     DemoLoadOptions dl;
     dl.one_id_per_episode = o.demo_per_episode;
     run.demos = Demonstrations::load(o.demos, envs::env_spec(loop.env_id), dl);
@@ -199,14 +201,26 @@ void run_command(CLI::App& cmd, RunOptions& o, RunConfig& loop, bool load_demos,
       std::cerr << fmt::format("{}: {} demonstrators, {} rows from {} input(s)\n", o.method,
                                run.demos.num_demonstrators(), run.demos.rows(), o.demos.size());
   }
-  const TrainSummary sum = build(run);
+  const TrainSummary sum = command.build(run);
   std::cout << fmt::format(
       "{} seed {}: final score {:.2f} (mean of the last {} evaluations{}), "
       "{} steps in {:.1f} s; run directory {}\n",
-      label, loop.seed, sum.final_score,
-      std::min<size_t>(sum.evals.size(), static_cast<size_t>(loop.final_window)), note, sum.steps,
-      sum.wall_s, o.out);
+      command.label(), loop.seed, sum.final_score,
+      std::min<size_t>(sum.evals.size(), static_cast<size_t>(loop.final_window)),
+      command.note ? command.note() : "", sum.steps, sum.wall_s, o.out);
   std::cout << format_time_breakdown(sum.time, sum.wall_s, sum.time_off_thread);
+}
+
+}  // namespace
+
+void add_run_command(CLI::App& app, const std::string& name, const std::string& about,
+                     RunOptions& o, RunConfig& loop, RunCommand command) {
+  VILD_CHECK(command.add_options && command.load_demos && command.build && command.label,
+             "add_run_command '", name, "': add_options, load_demos, build and label are required");
+  CLI::App* cmd = app.add_subcommand(name, about);
+  command.add_options(*cmd);
+  apply_strict_values(*cmd);  // integer ranges in plain numbers (tools/cli/strict_values.h)
+  cmd->callback([cmd, &o, &loop, command] { run_command(*cmd, o, loop, command); });
 }
 
 }  // namespace vild::cli

@@ -47,13 +47,25 @@ struct RunSetup {
 /// what the command builds and runs on a prepared run
 using RunBuilder = std::function<TrainSummary(RunSetup& setup)>;
 
-/// the skeleton: checks --env, resolves --out / --resume, `finalize` (the command's derived
-/// values), refuses to overwrite a run, writes config.toml (fresh runs), sets torch's threads and
-/// seed, loads the demonstrations when `load_demos`, runs `build`, prints the closing line
-/// "<label> seed S: final score X (mean of the last N evaluations<note>), ..."
-void run_command(CLI::App& cmd, RunOptions& o, RunConfig& loop, bool load_demos,
-                 const std::function<void()>& finalize, const RunBuilder& build,
-                 const std::string& label, const std::string& note);
+/// what one run command (`vild train`, `vild bc`) gives the skeleton; all but `add_options` are
+/// called after CLI11 has parsed the command line
+struct RunCommand {
+  std::function<void(CLI::App& cmd)> add_options;  // the command's own options (and the shared)
+  std::function<bool()> load_demos;                // whether the run reads --demos
+  std::function<void()> finalize;                  // the command's derived values (may be empty)
+  RunBuilder build;                                // builds the learner and loop and runs them
+  // the closing line "<label> seed S: final score X (mean of the last N evaluations<note>), ..."
+  std::function<std::string()> label, note;
+};
+
+/// registers the subcommand `name` of `app`: `command.add_options` (which registers `o` and
+/// `loop` among them), CLI11's strict value checks (tools/cli/strict_values.h) and, as its
+/// callback, the skeleton: it checks --env, resolves --out / --resume, calls `finalize`, refuses
+/// to overwrite a run, writes config.toml (fresh runs), sets torch's threads and seed, loads the
+/// demonstrations when `load_demos()`, runs `build` and prints the closing line and the time
+/// breakdown. `o` and `loop` must live as long as `app` (the command's functions hold them).
+void add_run_command(CLI::App& app, const std::string& name, const std::string& about,
+                     RunOptions& o, RunConfig& loop, RunCommand command);
 
 /// `--config FILE` on the program: CLI11's config reading (TOML), each value given to the option
 /// of the subcommand being parsed (train, bc) unless the command line sets it
