@@ -263,7 +263,7 @@ struct RunLoop::Impl {
   void save_state(torch::serialize::OutputArchive& ar) {
     finish_eval();  // the checkpoint holds every evaluation up to its step and the eval envs' state
     nlohmann::json j = nlohmann::json::object();
-    j["format"] = body.checkpoint_format();
+    j["format"] = body.checkpoint_layout().format;
     body.save(ar, j, rd.checkpoints(), step);
     LoopState s;
     s.step = step;
@@ -275,7 +275,7 @@ struct RunLoop::Impl {
       s.eval_rngs.push_back(eval_pool->env(i).rng().to_string());
     for (const auto& e : evals) s.evals.push_back({e.step, e.mean, e.se, e.min, e.max});
     s.time = time().parts();
-    s.to_json(j, body.step_key());
+    s.to_json(j, body.checkpoint_layout().step_key);
     ar.write("loop_state", c10::IValue(j.dump()));
     auto gen = at::detail::getDefaultCPUGenerator();
     std::lock_guard<std::mutex> lock(gen.mutex());
@@ -287,10 +287,14 @@ struct RunLoop::Impl {
     ar.read("loop_state", state_iv);
     const nlohmann::json j = nlohmann::json::parse(state_iv.toStringRef());
     const std::string format = j.value("format", std::string("(none)"));
-    VILD_CHECK(format == body.checkpoint_format(), "checkpoint '", path, "' has the format '",
-               format, "', this build reads '", body.checkpoint_format(),
+    const RunBody::CheckpointLayout layout = body.checkpoint_layout();
+    VILD_CHECK(format == layout.format, "checkpoint '", path, "' has the format '", format,
+               "', this build reads '", layout.format,
                "' (a checkpoint of another command or of an incompatible vild version)");
-    body.check_state(j, path);
+    const std::string got_env = j.value("env_id", std::string("?"));
+    const std::string got = j.value(layout.identity_key, std::string("?"));
+    VILD_CHECK(got_env == cfg.env_id && got == layout.identity, "checkpoint '", path, "' is for ",
+               got_env, "/", got, ", not ", cfg.env_id, "/", layout.identity);
     body.load(ar, j, rd.checkpoints());
     {
       at::Tensor rng;
@@ -300,7 +304,7 @@ struct RunLoop::Impl {
       gen.set_state(rng);
     }
     LoopState s;
-    s.from_json(j, body.step_key());
+    s.from_json(j, layout.step_key);
     step = s.step;
     next_eval = s.next_eval;
     next_ckpt = s.next_ckpt;

@@ -149,12 +149,14 @@ class RunBody {
                                            const EvalEpisodes& episodes,
                                            double steps_per_s) const = 0;
 
-  /// checkpoints: the format tag of the loop state and the key of the step counter in it (the
-  /// version-1 layouts name it differently)
-  virtual std::string checkpoint_format() const = 0;
-  virtual std::string step_key() const = 0;
-  /// checks the identity entries (throws naming `path` when the checkpoint is another run's)
-  virtual void check_state(const nlohmann::json& state, const std::string& path) const = 0;
+  /// how the body's checkpoints are laid out: the loop state's format tag, the key of its step
+  /// counter (the version-1 layouts name it differently) and the identity entry beside "env_id"
+  /// that save() writes ({"algo", trainer name} or {"method", learner name}); the loop refuses a
+  /// checkpoint of another format or whose entries differ
+  struct CheckpointLayout {
+    std::string format, step_key, identity_key, identity;
+  };
+  virtual CheckpointLayout checkpoint_layout() const = 0;
   /// the body's nets, optimisers and tensors into `archive`, its scalars and random streams into
   /// the loop state `state`, at `step`; `dir` is the checkpoints directory (side files such as the
   /// replay buffer)

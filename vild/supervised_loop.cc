@@ -102,14 +102,8 @@ struct SupervisedLoop::Impl : RunBody {
     return row;
   }
 
-  std::string checkpoint_format() const override { return "vild-supervised-checkpoint-1"; }
-  std::string step_key() const override { return "step"; }
-
-  void check_state(const nlohmann::json& s, const std::string& path) const override {
-    const std::string env_id = s.value("env_id", std::string("?"));
-    const std::string method = s.value("method", std::string("?"));
-    VILD_CHECK(env_id == cfg.env_id && method == learner.name(), "checkpoint '", path,
-               "' is for ", env_id, "/", method, ", not ", cfg.env_id, "/", learner.name());
+  CheckpointLayout checkpoint_layout() const override {
+    return {"vild-supervised-checkpoint-1", "step", "method", learner.name()};
   }
 
   void save(torch::serialize::OutputArchive& ar, nlohmann::json& state, const std::string&,

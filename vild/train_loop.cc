@@ -360,14 +360,8 @@ struct TrainLoop::Impl : RunBody {
 
   // ---- RunBody: checkpoints ----
 
-  std::string checkpoint_format() const override { return "vild-checkpoint-1"; }
-  std::string step_key() const override { return "total_step"; }
-
-  void check_state(const nlohmann::json& s, const std::string& path) const override {
-    const std::string env_id = s.value("env_id", std::string("?"));
-    const std::string algo = s.value("algo", std::string("?"));
-    VILD_CHECK(env_id == cfg.env_id && algo == trainer.name(), "checkpoint '", path, "' is for ",
-               env_id, "/", algo, ", not ", cfg.env_id, "/", trainer.name());
+  CheckpointLayout checkpoint_layout() const override {
+    return {"vild-checkpoint-1", "total_step", "algo", trainer.name()};
   }
 
   void save(torch::serialize::OutputArchive& ar, nlohmann::json& state, const std::string& dir,

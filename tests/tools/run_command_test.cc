@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -72,6 +73,31 @@ TEST(RunCommand, ResumeOfADirectoryWithoutConfigFailsClearly) {
   const auto r = run_vild("bc --resume /nonexistent/run --quiet");
   EXPECT_EQ(r.exit_code, 2) << r.output;
   EXPECT_NE(r.output.find("/nonexistent/run/config.toml"), std::string::npos) << r.output;
+}
+
+// a resume that would continue a checkpoint with another learner is refused: the loop state
+// names the run's env and its trainer (train) or method (bc)
+TEST(RunCommand, ResumeWithAnotherLearnerIsRefusedNamingBoth) {
+  const std::string demos = " --demos '" + kData + "/Pendulum-v0_TRAJ-N1000_normal0.01.h5'";
+  const std::vector<std::vector<std::string>> cases = {
+      {"train --algo trpo --env Pendulum-v0 --eval-every 200 --trpo.batch-size 200 --steps 400",
+       "train --algo ppo --steps 800", "is for Pendulum-v0/trpo, not Pendulum-v0/ppo"},
+      {"bc --method bc --env Pendulum-v0 --eval-every 50 --bc.batch-size 32 --steps 100" + demos,
+       "bc --method coteaching --steps 200", "is for Pendulum-v0/bc, not Pendulum-v0/coteaching"}};
+  for (const auto& c : cases) {
+    const auto out =
+        fs::temp_directory_path() / ("vild_other_learner_" + std::to_string(::getpid()));
+    fs::remove_all(out);
+    auto r = run_vild(c[0] + " --quiet --out " + out.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const std::string before = read_text_file(RunDir{out.string()}.progress_csv());
+    r = run_vild(c[1] + " --quiet --resume " + out.string());
+    EXPECT_NE(r.exit_code, 0) << r.output;
+    EXPECT_NE(r.output.find(c[2]), std::string::npos) << r.output;
+    // nothing already saved is lost
+    EXPECT_EQ(read_text_file(RunDir{out.string()}.progress_csv()), before);
+    fs::remove_all(out);
+  }
 }
 
 }  // namespace
