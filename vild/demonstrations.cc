@@ -15,6 +15,7 @@
 #include "envs/env.h"
 #include "vild/error.h"
 #include "vild/hdf5_file.h"
+#include "vild/hdf5_probe.h"
 #include "vild/version.h"
 
 namespace vild {

@@ -1,21 +1,14 @@
 #include "vild/hdf5_file.h"
 
 #include <hdf5.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <chrono>
-#include <cstdlib>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
 #include <limits>
 
 #include "vild/error.h"
+#include "vild/hdf5_format.h"
 
 namespace vild::hdf5 {
 
@@ -138,13 +131,8 @@ bool read_scalar_string(hid_t obj, bool is_attr, std::string* out) {
   return true;
 }
 
-// ---- checks libhdf5 1.10 leaves out (each found by tests/reliability/h5_fuzz_fuzztest.cc) ----
-
-// sizes of the file's addresses and lengths, its user block and its size in bytes
-struct FileLayout {
-  size_t addr_size = 8, length_size = 8;
-  uint64_t base = 0, size = 0;
-};
+// ---- checks libhdf5 1.10 leaves out (each found by tests/reliability/h5_fuzz_fuzztest.cc; the
+// byte-level ones in vild/hdf5_format.h) ----
 
 FileLayout file_layout(hid_t file) {
   FileLayout l;
@@ -159,80 +147,15 @@ FileLayout file_layout(hid_t file) {
   return l;
 }
 
-// little-endian unsigned integer of n bytes at p
-uint64_t read_le(const unsigned char* p, size_t n) {
-  uint64_t v = 0;
-  for (size_t i = 0; i < n && i < 8; ++i) v |= static_cast<uint64_t>(p[i]) << (8 * i);
-  return v;
-}
-
-// bytes [at, at + n) of the file, or false if they are not all inside it
-bool read_bytes(const std::string& path, uint64_t at, size_t n, std::vector<unsigned char>* out) {
-  std::ifstream in(path, std::ios::binary);
-  in.seekg(static_cast<std::streamoff>(at));
-  out->resize(n);
-  in.read(reinterpret_cast<char*>(out->data()), static_cast<std::streamsize>(n));
-  return static_cast<size_t>(in.gcount()) == n;
-}
-
-// H5Dread follows a variable-length string's global-heap reference without bounds checks: a
-// corrupt reference or heap collection made it crash (SIGSEGV in H5HG_read) or loop forever. So
-// before a scalar vlen string dataset is read, its reference is checked against the file as the
-// HDF5 file format specification lays it out: the element is a 4-byte length, the collection's
-// address and a 4-byte object index; the collection starts "GCOL", version 1, its size; then
-// objects of (2-byte index, 2-byte reference count, 4 reserved, size, data padded to 8 bytes).
-// Returns "" if the reference points at an object of at least its length inside the file, else
-// what is wrong. A dataset that is not stored contiguously cannot be checked and is reported so.
+// H5Dread follows a variable-length string's global-heap reference without bounds checks (a
+// corrupt reference or heap collection made it crash or loop forever), so a scalar vlen string
+// dataset's reference is checked first (vlen_string_heap_problem). A dataset that is not stored
+// contiguously cannot be checked and is reported so.
 std::string vlen_string_reference_problem(const std::string& path, hid_t file, hid_t ds) {
   const haddr_t offset = H5Dget_offset(ds);
   if (offset == HADDR_UNDEF)
     return "it is not stored contiguously, so its heap reference cannot be checked";
-  const FileLayout l = file_layout(file);
-  if (l.addr_size < 2 || l.addr_size > 8 || l.length_size < 2 || l.length_size > 8)
-    return "the file declares " + std::to_string(l.addr_size) + "-byte addresses";
-  std::vector<unsigned char> b;
-  if (!read_bytes(path, l.base + offset, 4 + l.addr_size + 4, &b))
-    return "the element lies past the end of the file";
-  const uint64_t length = read_le(b.data(), 4);
-  const uint64_t heap = read_le(b.data() + 4, l.addr_size);
-  const uint64_t index = read_le(b.data() + 4 + l.addr_size, 4);
-  if (length == 0 && heap == 0) return "";  // an empty string has no heap object
-  const size_t header = 8 + l.length_size;
-  if (heap >= l.size || !read_bytes(path, l.base + heap, header, &b) ||
-      std::memcmp(b.data(), "GCOL", 4) != 0 || b[4] != 1)
-    return "its global heap address " + std::to_string(heap) +
-           " does not point at a heap collection";
-  const uint64_t collection = read_le(b.data() + 8, l.length_size);
-  if (collection < header || collection > l.size - heap)
-    return "its heap collection claims " + std::to_string(collection) + " bytes in a file of " +
-           std::to_string(l.size);
-  if (!read_bytes(path, l.base + heap, static_cast<size_t>(collection), &b))
-    return "its heap collection is truncated";
-  // libhdf5 decodes every object of the collection when it loads it (a zero-sized free-space
-  // object made it loop forever), so the whole walk must end exactly at the collection's end
-  const size_t object_header = 8 + l.length_size;
-  bool found = false;
-  uint64_t found_size = 0;
-  for (uint64_t at = header; at < collection;) {
-    if (collection - at < object_header) break;  // a tail too small for a header: free space
-    const uint64_t id = read_le(b.data() + at, 2);
-    const uint64_t size = read_le(b.data() + at + 8, l.length_size);
-    const uint64_t need = id == 0 ? size : object_header + ((size + 7) & ~uint64_t{7});
-    if (need < object_header || size > collection || need > collection - at)
-      return "heap object " + std::to_string(id) + " at byte " + std::to_string(at) +
-             " of its collection claims " + std::to_string(size) +
-             " bytes, which do not fit in the collection";
-    if (id != 0 && id == index) {
-      found = true;
-      found_size = size;
-    }
-    at += need;
-  }
-  if (!found) return "heap object " + std::to_string(index) + " is not in its collection";
-  if (found_size < length)
-    return "the string's length " + std::to_string(length) + " exceeds its heap object's " +
-           std::to_string(found_size) + " bytes";
-  return "";
+  return vlen_string_heap_problem(path, file_layout(file), offset);
 }
 
 }  // namespace
@@ -246,96 +169,6 @@ std::string shape_string(const std::vector<uint64_t>& dims) {
 bool is_hdf5_file(const std::string& path) {
   QuietHdf5 quiet;
   return H5Fis_hdf5(path.c_str()) > 0;
-}
-
-namespace {
-int default_timeout_s(const std::string& path) {
-  std::error_code ec;
-  const auto bytes = std::filesystem::file_size(path, ec);
-  return 10 + static_cast<int>(ec ? 0 : bytes / 10'000'000);
-}
-}  // namespace
-
-void survive_in_child(const std::vector<std::string>& paths,
-                      const std::function<void(const std::string&)>& read, int timeout_s) {
-  if (paths.empty()) return;
-  // the child writes the index of each file it starts into a pipe, and its exit (or crash)
-  // closes the pipe: the parent knows which file was being read and wakes at once
-  int fds[2];
-  if (::pipe(fds) != 0) return;  // no pipe to spare: read in-process as before
-  const pid_t pid = ::fork();
-  if (pid < 0) {
-    ::close(fds[0]);
-    ::close(fds[1]);
-    return;
-  }
-  if (pid == 0) {
-    ::close(fds[0]);
-    for (uint32_t i = 0; i < paths.size(); ++i) {
-      if (::write(fds[1], &i, sizeof i) != static_cast<ssize_t>(sizeof i)) ::_exit(2);
-      try {
-        read(paths[i]);
-      } catch (...) {
-        ::_exit(1);  // an error the parent meets again when it reads
-      }
-    }
-    ::_exit(0);
-  }
-  ::close(fds[1]);
-  using Clock = std::chrono::steady_clock;
-  uint32_t current = 0;
-  int limit_s = timeout_s > 0 ? timeout_s : default_timeout_s(paths[0]);
-  auto deadline = Clock::now() + std::chrono::seconds(limit_s);
-  bool done = false;
-  while (!done) {
-    const auto left =
-        std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-    if (left.count() <= 0) break;
-    pollfd p{fds[0], POLLIN, 0};
-    const int r = ::poll(&p, 1, static_cast<int>(left.count()) + 1);
-    if (r < 0 && errno == EINTR) continue;
-    if (r < 0) {
-      done = true;
-      break;
-    }
-    if (r == 0) continue;
-    uint32_t next = 0;
-    const ssize_t got = ::read(fds[0], &next, sizeof next);
-    if (got == static_cast<ssize_t>(sizeof next) && next < paths.size()) {
-      current = next;  // a new file, a new deadline
-      limit_s = timeout_s > 0 ? timeout_s : default_timeout_s(paths[current]);
-      deadline = Clock::now() + std::chrono::seconds(limit_s);
-    } else {
-      done = true;  // end of file: the child has exited
-    }
-  }
-  ::close(fds[0]);
-  const std::string& path = paths[current];
-  int status = 0;
-  if (!done) {
-    ::kill(pid, SIGKILL);
-    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-    }
-    throw Error(detail::concat(path, ": libhdf5 did not finish reading the file within ", limit_s,
-                               " s (it loops on some corrupt metadata); the file is corrupt, ",
-                               kRecreateHint));
-  }
-  pid_t r = -1;
-  while ((r = ::waitpid(pid, &status, 0)) < 0 && errno == EINTR) {
-  }
-  if (r != pid) return;  // SIGCHLD ignored by the program: no status to read
-  if (WIFSIGNALED(status)) {
-    const int sig = WTERMSIG(status);
-    if (sig == SIGINT || sig == SIGTERM || sig == SIGHUP)
-      return;  // stopped from outside, not by the file
-    throw Error(detail::concat(path, ": libhdf5 crashed reading the file (", strsignal(sig),
-                               "); its metadata is corrupt, ", kRecreateHint));
-  }
-}
-
-void survive_in_child(const std::string& path, const std::function<void()>& read, int timeout_s) {
-  survive_in_child(
-      std::vector<std::string>{path}, [&](const std::string&) { read(); }, timeout_s);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -4,7 +4,7 @@
 // never a crash, a hang or another exception type. Each copy is read in a forked child so a
 // crash is counted (and named) instead of ending the test. VILD_FUZZ_ITERATIONS overrides the
 // count per file (default 500); under ASan (tools/test.sh --sanitize) memory errors count as
-// crashes. Before the reader's own checks and its child-process probe (vild/hdf5_file.h), 25 of
+// crashes. Before the reader's own checks and its child-process probe (vild/hdf5_probe.h), 25 of
 // 2000 mutated authors' files crashed, hung or threw std::bad_alloc.
 #include <fcntl.h>
 #include <gtest/gtest.h>

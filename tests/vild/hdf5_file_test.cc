@@ -1,6 +1,7 @@
 // tests for vild/hdf5_file.{h,cc}: the HDF5 layer under the demonstration files (datasets,
 // scalar strings, root attributes, and the errors for files it cannot read or write).
 #include "vild/hdf5_file.h"
+#include "vild/hdf5_probe.h"
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
