@@ -1,7 +1,8 @@
 # the `vild` command-line program (build/vild): thin mains over the library
 file(GLOB VILD_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cc ${CMAKE_CURRENT_SOURCE_DIR}/experiment/*.cc)
 add_library(vild_cli STATIC ${VILD_CLI_SOURCES})
-target_link_libraries(vild_cli PUBLIC vild_algorithms CLI11::CLI11)
+find_package(ZLIB REQUIRED)  # the authors' gzipped curves (tools/experiment/reference.cc)
+target_link_libraries(vild_cli PUBLIC vild_algorithms CLI11::CLI11 PRIVATE ZLIB::ZLIB)
 vild_set_warnings(vild_cli)
 # where `vild experiment run NAME` finds the shipped specs when the binary is not in build/
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/experiment/spec.cc PROPERTIES

@@ -231,6 +231,85 @@ TEST(ExperimentReport, StatisticsMatchHandComputedValues) {
   fs::remove_all(d);
 }
 
+// the authors' runs of a cell beside ours (--reference): their folder by method and algo, VILD's
+// alp2.00 (IS) / alp0.00 (w/o IS), the task's dataset only, scored with the spec's window; the
+// distance in units of the combined standard error
+TEST(ExperimentReport, AuthorsRunsBesideOursWithHandComputedDistance) {
+  const std::string d = fresh_dir("ref");
+  const std::string ref = d + "/reference";
+  const auto ref_file = [&](const std::string& folder, const std::string& name,
+                            const std::vector<double>& r_avg) {
+    std::string csv = "step,t_g,r_avg,r_se\n";
+    for (size_t i = 0; i < r_avg.size(); ++i)
+      csv += std::to_string(100 * i) + ",0.0," + std::to_string(r_avg[i]) + ",1.0\n";
+    const std::string path = ref + "/" + folder + "/Pendulum-v0/" + name + ".csv";
+    write_file(path, csv);
+    ASSERT_EQ(test::run_shell("gzip -f '" + path + "'").exit_code, 0);
+  };
+  const std::string vild = "Pendulum-v0-traj_type7_N1000-VILD_TRPO_BCE-100-100-relu_ec0.00010_gp0.000_cr0_neg_";
+  // VILD (IS): seeds 1 and 2 score (10+20)/2 = 15 and (30+50)/2 = 40 -> 27.5 +- np.std/sqrt(2) = 8.8388
+  ref_file("VILD_TRPO_BCE", vild + "alp2.00_qs10_wm1_wr0_s1", {-500, 10, 20});
+  ref_file("VILD_TRPO_BCE", vild + "alp2.00_qs10_wm1_wr0_s2", {-500, 30, 50});
+  // VILD (w/o IS): 5 and 7 -> 6 +- 0.70711
+  ref_file("VILD_TRPO_BCE", vild + "alp0.00_qs10_wm1_wr0_s1", {5, 5, 5});
+  ref_file("VILD_TRPO_BCE", vild + "alp0.00_qs10_wm1_wr0_s2", {7, 7, 7});
+  // other data: SDNTN, and the single expert's N10000 set (never a normal-noise cell)
+  ref_file("VILD_TRPO_BCE", "Pendulum-v0-traj_type7_N1000_SDNTN-VILD_TRPO_BCE-100-100-relu_alp2.00_s3",
+           {1e6, 1e6});
+  ref_file("VILD_TRPO_BCE", "Pendulum-v0-traj_type0_N10000-VILD_TRPO_BCE-100-100-relu_alp2.00_s4", {1e6});
+  // GAIL under PPO: the spec's algo is TRPO, so no reference
+  ref_file("GAIL_PPO", "Pendulum-v0-traj_type7_N1000-GAIL_PPO-100-100-relu_s1", {1e6, 1e6});
+  write_file(d + "/spec.json", R"J({
+    "name": "ref", "seeds": [1, 2], "steps": 300, "final_window": 2,
+    "common_args": {"train": ["--algo", "trpo"]},
+    "tasks": [{"id": "t", "name": "Task T", "env": "Pendulum-v0", "noise": "normal"}],
+    "methods": [{"id": "vild_is", "name": "VILD (IS)", "args": ["--method", "vild", "--is", "truncated"]},
+                {"id": "vild_nois", "name": "VILD (w/o IS)", "args": ["--method", "vild", "--is", "none"]},
+                {"id": "gail", "name": "GAIL", "args": ["--method", "gail"]},
+                {"id": "uid", "name": "UID", "args": ["--method", "uid"]}]})J");
+  // ours: VILD (IS) 30 and 20 -> 25 +- 3.5355; VILD (w/o IS) one seed, 1; GAIL and UID 0
+  fake_run(d + "/runs/t/vild_is/seed1", {}, {{0, -900}, {100, 30}, {200, 30}});
+  fake_run(d + "/runs/t/vild_is/seed2", {}, {{0, -900}, {100, 20}, {200, 20}});
+  fake_run(d + "/runs/t/vild_nois/seed1", {}, {{0, -900}, {100, 1}, {200, 1}});
+  for (const std::string m : {"gail", "uid"}) fake_run(d + "/runs/t/" + m + "/seed1", {}, {{0, 0}, {100, 0}});
+
+  auto r = run_vild("experiment report " + d + " --no-plots --reference " + ref);
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto csv = experiment::read_csv(d + "/report/results.csv");
+  ASSERT_EQ(csv.rows.size(), 4u);
+  const auto col = [&](const std::string& name, size_t row) { return csv.rows[row][csv.col(name)]; };
+  EXPECT_EQ(col("ref_n", 0), 2);
+  EXPECT_NEAR(col("ref_mean", 0), 27.5, 1e-9);
+  EXPECT_NEAR(col("ref_se", 0), 8.838834764831844, 1e-9);
+  // (25 - 27.5) / sqrt(3.5355^2 + 8.8388^2)
+  EXPECT_NEAR(col("diff_in_se", 0), -2.5 / std::sqrt(12.5 + 78.125), 1e-9);
+  EXPECT_EQ(col("ref_n", 1), 2);
+  EXPECT_NEAR(col("ref_mean", 1), 6.0, 1e-9);
+  EXPECT_NEAR(col("diff_in_se", 1), (1.0 - 6.0) / 0.7071067811865476, 1e-9);  // one seed: s.e. 0
+  EXPECT_EQ(col("ref_n", 2), 0);  // GAIL: theirs is PPO
+  EXPECT_EQ(col("ref_n", 3), 0);  // UID: not the authors' method
+  const std::string md = read_file(d + "/report/results.md");
+  EXPECT_NE(md.find("| Task T | VILD (IS) | 25.0 ± 3.5 | 2 | 27.5 ± 8.8 | 2 | -2.5 | -0.3 |  |"), std::string::npos)
+      << md;
+  EXPECT_NE(md.find("| Task T | VILD (w/o IS) | 1.0 | 1 | 6.0 ± 0.707 | 2 | -5.0 | -7.1 | *below band* |"),
+            std::string::npos)
+      << md;
+  // their mean curve: at step 200, VILD (IS) (20 + 50) / 2 over 2 seeds
+  const auto rc = experiment::read_csv(d + "/report/reference_curves.csv");
+  bool found = false;
+  for (const auto& row : rc.rows)
+    found = found || (row[rc.col("step")] == 200 && row[rc.col("n")] == 2 && row[rc.col("mean")] == 35);
+  EXPECT_TRUE(found) << read_file(d + "/report/reference_curves.csv");
+
+  // --no-reference leaves them out; a --reference that is not a directory is an error
+  ASSERT_EQ(run_vild("experiment report " + d + " --no-plots --no-reference --out " + d + "/rep2").exit_code, 0);
+  EXPECT_EQ(read_file(d + "/rep2/results.md").find("Against the authors"), std::string::npos);
+  r = run_vild("experiment report " + d + " --no-plots --reference " + d + "/nope");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("is not a directory"), std::string::npos) << r.output;
+  fs::remove_all(d);
+}
+
 // ---------------------------------------------------------------- the runner end to end
 
 TEST(ExperimentRun, TinySpecRunsIsInterruptedResumesAndReports) {

@@ -7,9 +7,11 @@
 
 #include "tools/cli/cli.h"
 #include "tools/experiment/cluster.h"
+#include "tools/experiment/reference.h"
 #include "tools/experiment/report.h"
 #include "tools/experiment/runner.h"
 #include "tools/experiment/spec.h"
+#include "vild/error.h"
 
 namespace vild::cli {
 
@@ -126,7 +128,19 @@ void add_experiment_command(CLI::App& app) {
   rep->add_option("--plot-script", ro->plot_script, "The plot script (default: tools/plot/report_plots.py)");
   rep->add_option("--significance", ro->significance, "Bold when the t-test's p > this (the paper: 0.01)")
       ->capture_default_str();
-  rep->callback([ro] { experiment::write_report(*ro); });
+  auto ref = std::make_shared<std::string>();
+  auto no_ref = std::make_shared<bool>(false);
+  rep->add_option("--reference", *ref,
+                  "The authors' training curves (reference_results: <METHOD>/<env>/*.csv.gz) set beside "
+                  "each cell (default: $VILD_REFERENCE, else ../shared/reference_results next to the "
+                  "repository)");
+  rep->add_flag("--no-reference", *no_ref, "Leave the authors' curves out");
+  rep->callback([ro, ref, no_ref] {
+    ro->reference_dir = *no_ref ? "" : !ref->empty() ? *ref : experiment::default_reference_dir();
+    VILD_CHECK(*no_ref || ref->empty() || std::filesystem::is_directory(*ref), "--reference '", *ref,
+               "' is not a directory (the reference_results folder, or --no-reference)");
+    experiment::write_report(*ro);
+  });
 
   auto* one = exp->add_subcommand("run-one", "Run the I-th run of a spec (the index `run --dry-run` prints): "
                                               "what a SLURM array task runs; skips, resumes and locks as `run`");

@@ -11,6 +11,7 @@
 
 #include <fmt/format.h>
 
+#include "tools/experiment/reference.h"
 #include "tools/experiment/run_files.h"
 #include "vild/error.h"
 #include "vild/run_dir.h"
@@ -91,6 +92,7 @@ std::vector<double> numbers_of(const Json& j) {
 Report compute_report(const ExperimentSpec& spec, const std::string& dir, const ReportOptions& o) {
   Report rep;
   const size_t w = static_cast<size_t>(spec.final_window);
+  const std::vector<RunSpec> all_runs = expand_runs(spec, dir);
   for (const auto& t : spec.tasks) {
     const size_t first = rep.results.size();
     for (const auto& m : spec.methods) {
@@ -122,6 +124,26 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
       r.se = standard_error(r.scores, 0);
       r.best_context_mean = mean(r.best_context_scores);
       r.best_context_se = standard_error(r.best_context_scores, 0);
+      r.ref_mean = r.ref_se = r.diff_in_se = kNaN;
+      ReferenceKey key;
+      const auto run = std::find_if(all_runs.begin(), all_runs.end(),
+                                    [&](const RunSpec& s) { return s.task == t.id && s.method == m.id; });
+      if (!o.reference_dir.empty() && run != all_runs.end() && reference_key(run->start_args, &key)) {
+        const ReferenceCell cell = load_reference(o.reference_dir, t.env, t.noise, key, spec.final_window);
+        r.ref_where = cell.where;
+        for (const auto& rr : cell.runs) {
+          r.ref_scores.push_back(rr.score);
+          r.ref_seeds.push_back(rr.seed);
+          r.ref_curves.emplace_back(rr.steps, rr.returns);
+        }
+        r.ref_mean = cell.mean;
+        r.ref_se = cell.se;
+        if (!r.scores.empty() && !r.ref_scores.empty()) {
+          const double se_ours = r.scores.size() < 2 ? 0.0 : r.se;
+          const double combined = std::sqrt(se_ours * se_ours + r.ref_se * r.ref_se);
+          r.diff_in_se = combined > 0 ? (r.mean - r.ref_mean) / combined : kNaN;
+        }
+      }
       rep.results.push_back(std::move(r));
     }
     // the best method of the task, and a two-sample t-test of every other method against it
@@ -208,6 +230,28 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
                       r.best ? "best" : (std::isfinite(r.p_vs_best) ? fmt::format("{:.3g}", r.p_vs_best) : "–"),
                       per_seed.empty() ? "–" : per_seed);
   }
+  bool any_ref = false;
+  for (const auto& r : rep.results) any_ref = any_ref || !r.ref_scores.empty();
+  if (any_ref) {
+    md << fmt::format(
+        "\n## Against the authors' runs\n\nThe authors' final scores from their own training curves ({}), "
+        "scored the same way (mean of r_avg over their last {} rows, then mean ± s.e. over their seeds). "
+        "Δ / s.e. = (ours − theirs) / sqrt(s.e. ours² + s.e. theirs²), with s.e. 0 for a single seed of ours; "
+        "*below band*: ours under their mean − 2 s.e.\n\n"
+        "| task | method | ours | seeds | authors' | their seeds | Δ | Δ / s.e. | |\n|---|---|---|---|---|---|---|---|---|\n",
+        o.reference_dir, spec.final_window);
+    for (const auto& r : rep.results) {
+      if (r.ref_scores.empty()) continue;
+      const bool have = !r.scores.empty();
+      const bool below = have && r.mean < r.ref_mean - 2 * r.ref_se;
+      md << fmt::format("| {} | {} | {} | {} | {} ± {} | {} | {} | {} | {} |\n", r.task_name, r.method_name,
+                        have ? score_text(r.mean) + (r.scores.size() < 2 ? "" : " ± " + score_text(r.se)) : "–",
+                        r.scores.size(), score_text(r.ref_mean), score_text(r.ref_se), r.ref_scores.size(),
+                        have ? score_text(r.mean - r.ref_mean) : "–",
+                        std::isfinite(r.diff_in_se) ? fmt::format("{:+.1f}", r.diff_in_se) : "–",
+                        below ? "*below band*" : "");
+    }
+  }
   rep.markdown = md.str();
   return rep;
 }
@@ -222,17 +266,23 @@ int write_report(const ReportOptions& o) {
 
   // results.csv: one row per task x method
   std::string csv = "task,task_name,method,method_name,seeds_scored,seeds_total,final_mean,final_se,p_vs_best,"
-                    "best,bold,best_context_mean,best_context_se,seeds,scores\n";
+                    "best,bold,best_context_mean,best_context_se,seeds,scores,ref_n,ref_mean,ref_se,diff_in_se,"
+                    "ref_seeds,ref_scores\n";
   for (const auto& r : rep.results) {
-    std::string seeds, scores;
+    std::string seeds, scores, ref_seeds, ref_scores;
     for (size_t i = 0; i < r.scores.size(); ++i) {
       seeds += (i ? ";" : "") + std::to_string(r.seeds[i]);
       scores += (i ? ";" : "") + num(r.scores[i]);
     }
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.task), csv_field(r.task_name),
-                       csv_field(r.method), csv_field(r.method_name), r.scores.size(), r.n_runs, num(r.mean),
-                       num(r.se), num(r.p_vs_best), r.best ? 1 : 0, r.bold ? 1 : 0, num(r.best_context_mean),
-                       num(r.best_context_se), seeds, scores);
+    for (size_t i = 0; i < r.ref_scores.size(); ++i) {
+      ref_seeds += (i ? ";" : "") + std::to_string(r.ref_seeds[i]);
+      ref_scores += (i ? ";" : "") + num(r.ref_scores[i]);
+    }
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.task),
+                       csv_field(r.task_name), csv_field(r.method), csv_field(r.method_name), r.scores.size(),
+                       r.n_runs, num(r.mean), num(r.se), num(r.p_vs_best), r.best ? 1 : 0, r.bold ? 1 : 0,
+                       num(r.best_context_mean), num(r.best_context_se), seeds, scores, r.ref_scores.size(),
+                       num(r.ref_mean), num(r.ref_se), num(r.diff_in_se), ref_seeds, ref_scores);
   }
   atomic_write_file(out + "/results.csv", csv);
 
@@ -302,6 +352,11 @@ int write_report(const ReportOptions& o) {
     }
   }
   atomic_write_file(out + "/curves.csv", curves);
+  std::string ref_curves = "task,method,step,n,mean,se\n";
+  for (const auto& r : rep.results)
+    for (const auto& p : aggregate_curves(r.ref_curves))
+      ref_curves += fmt::format("{},{},{},{},{},{}\n", r.task, r.method, num(p.step), p.n, num(p.mean), num(p.se));
+  atomic_write_file(out + "/reference_curves.csv", ref_curves);
   atomic_write_file(out + "/contexts.csv", contexts);
   atomic_write_file(out + "/covariance.csv", cov);
   if (!cov_md.empty()) rep.markdown += "\n## Covariance estimates (final, per demonstrator)\n" + cov_md;
@@ -377,7 +432,8 @@ int write_report(const ReportOptions& o) {
   }
   atomic_write_file(out + "/results.md", rep.markdown);
   std::cout << rep.markdown << "\n"
-            << "report: " << out << "/results.md, results.csv, curves.csv, covariance.csv, contexts.csv\n"
+            << "report: " << out
+            << "/results.md, results.csv, curves.csv, reference_curves.csv, covariance.csv, contexts.csv\n"
             << figures_note << "\n";
   return 0;
 }

@@ -4,9 +4,13 @@
 // two-sample t-test against the best method of each task (bold when p > 0.01). Writes
 // <report>/results.md, results.csv, curves.csv, covariance.csv, contexts.csv, meta.json, and
 // draws the figures with tools/plot/report_plots.py (python3 + matplotlib) into <report>/figures/.
+// With the authors' curves (ReportOptions::reference_dir) every cell gets their final score beside
+// ours (results.md "Against the authors' runs", results.csv ref_*), and reference_curves.csv their
+// mean curve, which the figures draw dashed under ours.
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tools/experiment/spec.h"
@@ -21,6 +25,8 @@ struct ReportOptions {
   std::string python;               // empty: $VILD_PYTHON, python3 on PATH, /usr/bin/python3
   std::string plot_script;          // empty: tools/plot/report_plots.py next to the program
   double significance = 0.01;       // bold when p > this
+  // the authors' training curves (tools/experiment/reference.h) set beside each cell; empty: none
+  std::string reference_dir;
 };
 
 struct MethodResult {
@@ -34,6 +40,13 @@ struct MethodResult {
   // InfoGAIL: per seed the context with the highest last-W average (reference_spec 2.6)
   std::vector<double> best_context_scores;
   double best_context_mean = 0, best_context_se = 0;
+  // the authors' runs of the same cell (ReportOptions::reference_dir): their final scores, mean
+  // and s.e. over their seeds, and (mean - ref_mean) / sqrt(se^2 + ref_se^2) (se 0 for one seed)
+  std::string ref_where;                       // empty: no such runs of theirs
+  std::vector<double> ref_scores;
+  std::vector<uint64_t> ref_seeds;
+  std::vector<std::pair<std::vector<double>, std::vector<double>>> ref_curves;  // step, r_avg
+  double ref_mean = 0, ref_se = 0, diff_in_se = 0;
 };
 
 struct Report {

@@ -69,9 +69,13 @@ std::vector<std::string> Csv::numbered_columns(const std::string& prefix) const 
 }
 
 Csv read_csv(const std::string& path) {
-  Csv csv;
   std::ifstream in(path);
-  if (!in) return csv;
+  if (!in) return Csv{};
+  return parse_csv(in);
+}
+
+Csv parse_csv(std::istream& in) {
+  Csv csv;
   std::string line;
   if (!std::getline(in, line)) return csv;
   csv.header = split_line(line);

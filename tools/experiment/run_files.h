@@ -3,6 +3,7 @@
 // interrupted iff checkpoints/latest.pt exists without summary.json.
 #pragma once
 
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,8 @@ struct Csv {
 };
 /// reads a CSV file; an absent file gives an empty Csv
 Csv read_csv(const std::string& path);
+/// the same from a stream (the first line is the header; rows of another width are skipped)
+Csv parse_csv(std::istream& in);
 
 enum class RunState { kNew, kInterrupted, kFinished };
 RunState run_state(const std::string& run_dir);

@@ -6,7 +6,9 @@ usage: report_plots.py REPORT_DIR
 Reads REPORT_DIR/{meta.json,curves.csv,covariance.csv,contexts.csv} (written by the report) and
 writes REPORT_DIR/figures/<figure>_<task>.{png,svg}:
   curves_<task>      learning curves: mean over seeds with a standard-error band, x = env steps,
-                     a 10-point running mean as the paper's plots (Figures 2, 3, 5, 8 style)
+                     a 10-point running mean as the paper's plots (Figures 2, 3, 5, 8 style);
+                     dashed beneath each method, the authors' runs of the same cell
+                     (reference_curves.csv, when the report found them)
   covariance_<task>  final estimated covariance C_omega(k) per demonstrator against the true
                      sigma_k^2, log-log, mean +- s.e. over seeds (Figure 6 style)
   contexts_<task>_<method>  InfoGAIL's per-context curves (Figure 4 style)
@@ -56,11 +58,27 @@ def save(fig, figdir, stem):
     return stem
 
 
-def plot_curves(rows, tasks, methods, smoothing, figdir, title_prefix, x_label="env steps"):
+def mean_band(rs, smoothing):
+    """x, running-mean y and s.e. of one aggregated curve (rows of step, n, mean, se)"""
+    rs = sorted(rs, key=lambda r: num(r["step"]))
+    x = [num(r["step"]) for r in rs]
+    # the paper's 10-point running mean is for 1001 points; short runs are shown unsmoothed
+    win = min(smoothing, max(1, len(rs) // 20))
+    y = running_mean([num(r["mean"]) for r in rs], win)
+    se = running_mean([num(r["se"]) for r in rs], win)
+    n = max(int(num(r["n"])) for r in rs)
+    return x, y, se, n, win
+
+
+def plot_curves(rows, tasks, methods, smoothing, figdir, title_prefix, x_label="env steps",
+                ref_rows=()):
     made = []
     by = defaultdict(list)
     for r in rows:
         by[(r["task"], r["method"])].append(r)
+    ref = defaultdict(list)
+    for r in ref_rows:
+        ref[(r["task"], r["method"])].append(r)
     for tid, tname in tasks:
         series = [(m, mname, by.get((tid, m), [])) for m, mname in methods]
         series = [s for s in series if s[2]]
@@ -68,17 +86,19 @@ def plot_curves(rows, tasks, methods, smoothing, figdir, title_prefix, x_label="
             continue
         fig, ax = plt.subplots(figsize=(6.4, 4.2))
         for m, mname, rs in series:
-            rs = sorted(rs, key=lambda r: num(r["step"]))
-            x = [num(r["step"]) for r in rs]
-            # the paper's 10-point running mean is for 1001 points; short runs are shown unsmoothed
-            win = min(smoothing, max(1, len(rs) // 20))
-            y = running_mean([num(r["mean"]) for r in rs], win)
-            se = running_mean([num(r["se"]) for r in rs], win)
-            n = max(int(num(r["n"])) for r in rs)
+            x, y, se, n, win = mean_band(rs, smoothing)
             line, = ax.plot(x, y, label=f"{mname} ({n} seed{'s' if n != 1 else ''})", linewidth=1.5)
             lo = [a - b for a, b in zip(y, se)]
             hi = [a + b for a, b in zip(y, se)]
             ax.fill_between(x, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+            if ref.get((tid, m)):
+                # the authors' runs of the same cell (reference_curves.csv): dashed, same colour
+                rx, ry, rse, rn, _ = mean_band(ref[(tid, m)], smoothing)
+                ax.plot(rx, ry, linestyle="--", color=line.get_color(), linewidth=1.0,
+                        label=f"authors' {mname} ({rn} seed{'s' if rn != 1 else ''})")
+                ax.fill_between(rx, [a - b for a, b in zip(ry, rse)],
+                                [a + b for a, b in zip(ry, rse)], color=line.get_color(),
+                                alpha=0.08, linewidth=0)
         ax.set_xlabel(x_label)
         ax.set_ylabel("average return (true reward)" + (f"; {win}-point running mean" if win > 1 else ""))
         ax.set_title(f"{title_prefix}{tname}")
@@ -174,7 +194,8 @@ def main(argv):
     os.makedirs(figdir, exist_ok=True)
     made = []
     if "curves" in figures:
-        made += plot_curves(read_rows(os.path.join(rep, "curves.csv")), tasks, methods, smoothing, figdir, "")
+        made += plot_curves(read_rows(os.path.join(rep, "curves.csv")), tasks, methods, smoothing, figdir, "",
+                            ref_rows=read_rows(os.path.join(rep, "reference_curves.csv")))
     if "covariance" in figures:
         made += plot_covariance(read_rows(os.path.join(rep, "covariance.csv")), tasks, methods, figdir)
     if "contexts" in figures:
