@@ -13,18 +13,13 @@
 
 #include "algorithms/bc/bc.h"
 #include "algorithms/bc/bcnd.h"
+#include "tests/test_fixture.h"
 #include "vild/error.h"
 
 namespace vild::algo {
 namespace {
 
-class BcndTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    at::manual_seed(0);
-    at::set_num_threads(1);
-  }
-};
+class BcndTest : public test::SeededTest {};
 
 TEST_F(BcndTest, WeightsAreTheOldEnsemblesDensity) {
   // K = 2 old policies, B = 2 rows: densities [[0.2, 0.6], [0.4, 0.2]] -> R = [0.3, 0.4]

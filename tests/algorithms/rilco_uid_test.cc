@@ -15,6 +15,7 @@
 #include "algorithms/il/rilco.h"
 #include "algorithms/il/uid.h"
 #include "algorithms/rl/factory.h"
+#include "tests/test_fixture.h"
 #include "vild/error.h"
 #include "vild/rl_trainer.h"
 
@@ -27,13 +28,7 @@ double sig(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 // the AP loss by hand: 1/2 log s(z) / (log s(z) + log s(-z)) + 1/2 s(-z)
 double ap(double z) { return 0.5 * logsig(z) / (logsig(z) + logsig(-z)) + 0.5 * sig(-z); }
 
-class RilcoUidTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    at::manual_seed(0);
-    at::set_num_threads(1);
-  }
-};
+class RilcoUidTest : public test::SeededTest {};
 
 TEST_F(RilcoUidTest, ApLossValuesAndSymmetry) {
   const at::Tensor z = at::tensor({-3.0, -1.0, 0.0, 0.5, 2.0}, at::kDouble);
