@@ -237,19 +237,24 @@ TEST(ExperimentReport, StatisticsMatchHandComputedValues) {
 TEST(ExperimentReport, AuthorsRunsBesideOursWithHandComputedDistance) {
   const std::string d = fresh_dir("ref");
   const std::string ref = d + "/reference";
-  const auto ref_file = [&](const std::string& folder, const std::string& name,
-                            const std::vector<double>& r_avg) {
-    std::string csv = "step,t_g,r_avg,r_se\n";
-    for (size_t i = 0; i < r_avg.size(); ++i)
-      csv += std::to_string(100 * i) + ",0.0," + std::to_string(r_avg[i]) + ",1.0\n";
+  // rows of step, r_avg (and VILD's cov_k0, cov_k1: 0.1 * row, 0.2 * row, then `cov_scale` in the last)
+  const auto ref_file = [&](const std::string& folder, const std::string& name, const std::vector<double>& r_avg,
+                            double cov_scale = 0) {
+    std::string csv = std::string("step,t_g,r_avg,r_se") + (cov_scale > 0 ? ",cov_k0,cov_k1" : "") + "\n";
+    for (size_t i = 0; i < r_avg.size(); ++i) {
+      const double f = i + 1 == r_avg.size() ? cov_scale : static_cast<double>(i);
+      csv += std::to_string(100 * i) + ",0.0," + std::to_string(r_avg[i]) + ",1.0" +
+             (cov_scale > 0 ? "," + std::to_string(0.1 * f) + "," + std::to_string(0.2 * f) : "") + "\n";
+    }
     const std::string path = ref + "/" + folder + "/Pendulum-v0/" + name + ".csv";
     write_file(path, csv);
     ASSERT_EQ(test::run_shell("gzip -f '" + path + "'").exit_code, 0);
   };
   const std::string vild = "Pendulum-v0-traj_type7_N1000-VILD_TRPO_BCE-100-100-relu_ec0.00010_gp0.000_cr0_neg_";
   // VILD (IS): seeds 1 and 2 score (10+20)/2 = 15 and (30+50)/2 = 40 -> 27.5 +- np.std/sqrt(2) = 8.8388
-  ref_file("VILD_TRPO_BCE", vild + "alp2.00_qs10_wm1_wr0_s1", {-500, 10, 20});
-  ref_file("VILD_TRPO_BCE", vild + "alp2.00_qs10_wm1_wr0_s2", {-500, 30, 50});
+  // and their final covariances (0.1, 0.2) and (0.3, 0.6) -> 0.2 +- 0.070711 and 0.4 +- 0.141421
+  ref_file("VILD_TRPO_BCE", vild + "alp2.00_qs10_wm1_wr0_s1", {-500, 10, 20}, 1.0);
+  ref_file("VILD_TRPO_BCE", vild + "alp2.00_qs10_wm1_wr0_s2", {-500, 30, 50}, 3.0);
   // VILD (w/o IS): 5 and 7 -> 6 +- 0.70711
   ref_file("VILD_TRPO_BCE", vild + "alp0.00_qs10_wm1_wr0_s1", {5, 5, 5});
   ref_file("VILD_TRPO_BCE", vild + "alp0.00_qs10_wm1_wr0_s2", {7, 7, 7});
@@ -268,8 +273,8 @@ TEST(ExperimentReport, AuthorsRunsBesideOursWithHandComputedDistance) {
                 {"id": "gail", "name": "GAIL", "args": ["--method", "gail"]},
                 {"id": "uid", "name": "UID", "args": ["--method", "uid"]}]})J");
   // ours: VILD (IS) 30 and 20 -> 25 +- 3.5355; VILD (w/o IS) one seed, 1; GAIL and UID 0
-  fake_run(d + "/runs/t/vild_is/seed1", {}, {{0, -900}, {100, 30}, {200, 30}});
-  fake_run(d + "/runs/t/vild_is/seed2", {}, {{0, -900}, {100, 20}, {200, 20}});
+  fake_run(d + "/runs/t/vild_is/seed1", {"cov_k0", "cov_k1"}, {{0, -900, 1, 1}, {100, 30, 1, 1}, {200, 30, 0.5, 1}});
+  fake_run(d + "/runs/t/vild_is/seed2", {"cov_k0", "cov_k1"}, {{0, -900, 1, 1}, {100, 20, 1, 1}, {200, 20, 0.5, 1}});
   fake_run(d + "/runs/t/vild_nois/seed1", {}, {{0, -900}, {100, 1}, {200, 1}});
   for (const std::string m : {"gail", "uid"}) fake_run(d + "/runs/t/" + m + "/seed1", {}, {{0, 0}, {100, 0}});
 
@@ -300,6 +305,15 @@ TEST(ExperimentReport, AuthorsRunsBesideOursWithHandComputedDistance) {
   for (const auto& row : rc.rows)
     found = found || (row[rc.col("step")] == 200 && row[rc.col("n")] == 2 && row[rc.col("mean")] == 35);
   EXPECT_TRUE(found) << read_file(d + "/report/reference_curves.csv");
+
+  // their final covariance estimates beside ours
+  const auto cv = experiment::read_csv(d + "/report/covariance.csv");
+  ASSERT_EQ(cv.rows.size(), 2u) << read_file(d + "/report/covariance.csv");
+  EXPECT_EQ(cv.rows[1][cv.col("ref_n")], 2);
+  EXPECT_NEAR(cv.rows[0][cv.col("ref_estimate_mean")], 0.2, 1e-9);
+  EXPECT_NEAR(cv.rows[0][cv.col("ref_estimate_se")], 0.1 / std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(cv.rows[1][cv.col("ref_estimate_mean")], 0.4, 1e-9);
+  EXPECT_NE(md.find("| 1 | – | unknown | 1 ± 0 | 0.4 ± 0.14 |"), std::string::npos) << md;
 
   // --no-reference leaves them out; a --reference that is not a directory is an error
   ASSERT_EQ(run_vild("experiment report " + d + " --no-plots --no-reference --out " + d + "/rep2").exit_code, 0);

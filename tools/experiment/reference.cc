@@ -146,6 +146,8 @@ ReferenceCell load_reference(const std::string& dir, const std::string& env,
         if (std::isfinite(v)) finite.push_back(v);
       if (finite.empty()) continue;
       r.score = mean_of_last(finite, static_cast<size_t>(window));
+      for (const auto& column : csv.numbered_columns("cov_k"))
+        r.final_cov.push_back(csv.rows.back()[static_cast<size_t>(csv.col(column))]);
       scores.push_back(r.score);
       cell.runs.push_back(std::move(r));
     }

@@ -33,6 +33,7 @@ struct ReferenceRun {
   std::string file;
   std::vector<double> steps, returns;  // step, r_avg
   double score = 0;                    // mean of r_avg over the last W rows
+  std::vector<double> final_cov;       // VILD: cov_k0 ... of the last row (empty otherwise)
 };
 
 struct ReferenceCell {

@@ -135,6 +135,7 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
           r.ref_scores.push_back(rr.score);
           r.ref_seeds.push_back(rr.seed);
           r.ref_curves.emplace_back(rr.steps, rr.returns);
+          if (!rr.final_cov.empty()) r.ref_final_cov.push_back(rr.final_cov);
         }
         r.ref_mean = cell.mean;
         r.ref_se = cell.se;
@@ -288,7 +289,9 @@ int write_report(const ReportOptions& o) {
 
   // curves.csv, contexts.csv, covariance.csv (every run with a progress.csv, finished or not)
   std::string curves = "task,method,step,n,mean,se\n", contexts = "task,method,context,step,n,mean,se\n";
-  std::string cov = "task,method,k,level,cov_true,n,estimate_mean,estimate_se,spearman_mean,spearman_n\n";
+  std::string cov =
+      "task,method,k,level,cov_true,n,estimate_mean,estimate_se,spearman_mean,spearman_n,ref_n,ref_estimate_mean,"
+      "ref_estimate_se\n";
   std::string cov_md;
   for (const auto& t : spec.tasks) {
     for (const auto& m : spec.methods) {
@@ -333,21 +336,37 @@ int write_report(const ReportOptions& o) {
       size_t k_max = 0;
       for (const auto& e : estimates) k_max = std::max(k_max, e.size());
       const double rho = mean(rhos);
+      // the authors' final estimates of the same cell (their last log row), when the report has them
+      std::vector<std::vector<double>> ref_cov;
+      for (const auto& res : rep.results)
+        if (res.task == t.id && res.method == m.id) ref_cov = res.ref_final_cov;
+      const bool with_ref = !ref_cov.empty();
       cov_md += fmt::format("\n### {} — {}: Spearman rank correlation with the true covariance {} "
-                            "(mean over {} seed(s))\n\n| k | noise level | true covariance | estimated C_omega(k) |\n"
-                            "|---|---|---|---|\n",
-                            t.name, m.name, std::isfinite(rho) ? fmt::format("{:.3f}", rho) : "–", rhos.size());
+                            "(mean over {} seed(s))\n\n| k | noise level | true covariance | estimated C_omega(k) |{}\n"
+                            "|---|---|---|---|{}\n",
+                            t.name, m.name, std::isfinite(rho) ? fmt::format("{:.3f}", rho) : "–", rhos.size(),
+                            with_ref ? fmt::format(" the authors' ({} seeds) |", ref_cov.size()) : "",
+                            with_ref ? "---|" : "");
       for (size_t k = 0; k < k_max; ++k) {
         std::vector<double> vals;
         for (const auto& e : estimates)
           if (k < e.size() && std::isfinite(e[k])) vals.push_back(e[k]);
         const double lv = k < t.levels.size() ? t.levels[k] : kNaN;
         const double tr = k < truth.size() ? truth[k] : kNaN;
-        cov += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", t.id, m.id, k, num(lv), num(tr), vals.size(),
-                           num(mean(vals)), num(standard_error(vals, 0)), num(rho), rhos.size());
-        cov_md += fmt::format("| {} | {} | {} | {:.4g}{} |\n", k, std::isfinite(lv) ? fmt::format("{:.2f}", lv) : "–",
+        std::vector<double> theirs;
+        for (const auto& e : ref_cov)
+          if (k < e.size() && std::isfinite(e[k])) theirs.push_back(e[k]);
+        cov += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{}\n", t.id, m.id, k, num(lv), num(tr), vals.size(),
+                           num(mean(vals)), num(standard_error(vals, 0)), num(rho), rhos.size(), theirs.size(),
+                           num(mean(theirs)), num(standard_error(theirs, 0)));
+        cov_md += fmt::format("| {} | {} | {} | {:.4g}{} |{}\n", k, std::isfinite(lv) ? fmt::format("{:.2f}", lv) : "–",
                               std::isfinite(tr) ? fmt::format("{:.4g}", tr) : "unknown", mean(vals),
-                              vals.size() < 2 ? "" : fmt::format(" ± {:.2g}", standard_error(vals, 0)));
+                              vals.size() < 2 ? "" : fmt::format(" ± {:.2g}", standard_error(vals, 0)),
+                              !with_ref ? ""
+                              : theirs.empty()
+                                  ? " – |"
+                                  : fmt::format(" {:.4g}{} |", mean(theirs),
+                                                theirs.size() < 2 ? "" : fmt::format(" ± {:.2g}", standard_error(theirs, 0))));
       }
     }
   }

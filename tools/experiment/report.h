@@ -46,6 +46,7 @@ struct MethodResult {
   std::vector<double> ref_scores;
   std::vector<uint64_t> ref_seeds;
   std::vector<std::pair<std::vector<double>, std::vector<double>>> ref_curves;  // step, r_avg
+  std::vector<std::vector<double>> ref_final_cov;  // VILD: their final C(k) per run
   double ref_mean = 0, ref_se = 0, diff_in_se = 0;
 };
 
