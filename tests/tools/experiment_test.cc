@@ -321,6 +321,15 @@ TEST(ExperimentReport, AuthorsRunsBesideOursWithHandComputedDistance) {
   r = run_vild("experiment report " + d + " --no-plots --reference " + d + "/nope");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("is not a directory"), std::string::npos) << r.output;
+
+  // the layout of the repository's results/<spec>/<task>/<method>/seed<S>/ (no runs/ folder)
+  // gives the same report
+  const std::string flat = d + "/flat";
+  fs::create_directories(flat);
+  fs::copy_file(d + "/spec.json", flat + "/spec.json");
+  fs::rename(d + "/runs/t", flat + "/t");
+  ASSERT_EQ(run_vild("experiment report " + flat + " --no-plots --reference " + ref).exit_code, 0);
+  EXPECT_EQ(read_file(flat + "/report/results.csv"), read_file(d + "/report/results.csv"));
   fs::remove_all(d);
 }
 

@@ -45,8 +45,11 @@ std::string csv_field(const std::string& s) {
   return q + "\"";
 }
 
+// <dir>/runs/<task>/<method>/seed<S> as `vild experiment run` writes it, or <dir>/<task>/... as the
+// repository's results/<spec>/ keep them (no runs/ folder)
 std::string run_dir_of(const std::string& dir, const std::string& task, const std::string& method, uint64_t seed) {
-  return dir + "/runs/" + task + "/" + method + "/seed" + std::to_string(seed);
+  const std::string root = fs::is_directory(dir + "/runs") ? dir + "/runs/" : dir + "/";
+  return root + task + "/" + method + "/seed" + std::to_string(seed);
 }
 
 bool scored(const std::string& run, const ReportOptions& o) {

@@ -18,7 +18,7 @@
 namespace vild::experiment {
 
 struct ReportOptions {
-  std::string dir;                  // the experiment directory (holds spec.json and runs/)
+  std::string dir;                  // the experiment directory: spec.json and runs/ (or the runs' task folders)
   std::string out;                  // empty: <dir>/report
   bool include_unfinished = false;  // score runs without summary.json too (their last W evaluations)
   bool plots = true;
