@@ -435,6 +435,19 @@ TEST(ExperimentRun, TinySpecRunsIsInterruptedResumesAndReports) {
   } else {
     EXPECT_NE(r.output.find("figures skipped"), std::string::npos) << r.output;
   }
+  // what the repository keeps (tools/collect_results.sh: the three files per run, no checkpoints)
+  // reports the same
+  const std::string kept = d + ".kept";
+  fs::remove_all(kept);
+  ASSERT_EQ(test::run_shell(std::string(VILD_BUILD_DIR) + "/../tools/collect_results.sh " + d + " " + kept)
+                .exit_code,
+            0);
+  EXPECT_TRUE(fs::exists(kept + "/pendulum/trpo/seed1/summary.json"));
+  EXPECT_FALSE(fs::exists(kept + "/pendulum/trpo/seed1/checkpoints"));
+  EXPECT_FALSE(fs::exists(kept + "/pendulum/trpo/seed1/metrics.csv"));
+  ASSERT_EQ(run_vild("experiment report " + kept + " --no-plots").exit_code, 0);
+  EXPECT_EQ(read_file(kept + "/report/results.csv"), read_file(d + "/report/results.csv"));
+  fs::remove_all(kept);
   fs::remove_all(d);
   fs::remove(d + ".runner1.log");
 }
