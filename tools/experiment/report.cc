@@ -271,7 +271,7 @@ int write_report(const ReportOptions& o) {
   // results.csv: one row per task x method
   std::string csv = "task,task_name,method,method_name,seeds_scored,seeds_total,final_mean,final_se,p_vs_best,"
                     "best,bold,best_context_mean,best_context_se,seeds,scores,ref_n,ref_mean,ref_se,diff_in_se,"
-                    "ref_seeds,ref_scores\n";
+                    "ref_seeds,ref_scores,ref_source\n";
   for (const auto& r : rep.results) {
     std::string seeds, scores, ref_seeds, ref_scores;
     for (size_t i = 0; i < r.scores.size(); ++i) {
@@ -282,11 +282,12 @@ int write_report(const ReportOptions& o) {
       ref_seeds += (i ? ";" : "") + std::to_string(r.ref_seeds[i]);
       ref_scores += (i ? ";" : "") + num(r.ref_scores[i]);
     }
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.task),
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.task),
                        csv_field(r.task_name), csv_field(r.method), csv_field(r.method_name), r.scores.size(),
                        r.n_runs, num(r.mean), num(r.se), num(r.p_vs_best), r.best ? 1 : 0, r.bold ? 1 : 0,
                        num(r.best_context_mean), num(r.best_context_se), seeds, scores, r.ref_scores.size(),
-                       num(r.ref_mean), num(r.ref_se), num(r.diff_in_se), ref_seeds, ref_scores);
+                       num(r.ref_mean), num(r.ref_se), num(r.diff_in_se), ref_seeds, ref_scores,
+                       csv_field(r.ref_where));
   }
   atomic_write_file(out + "/results.csv", csv);
 
