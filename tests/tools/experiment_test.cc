@@ -291,7 +291,8 @@ TEST(ExperimentReport, AuthorsRunsBesideOursWithHandComputedDistance) {
   EXPECT_EQ(col("ref_n", 1), 2);
   EXPECT_NEAR(col("ref_mean", 1), 6.0, 1e-9);
   EXPECT_NEAR(col("diff_in_se", 1), (1.0 - 6.0) / 0.7071067811865476, 1e-9);  // one seed: s.e. 0
-  EXPECT_NE(read_file(d + "/report/results.csv").find("VILD_TRPO_BCE/Pendulum-v0/ (traj_type7_N*, *_alp0.00_*)"),
+  EXPECT_NE(read_file(d + "/report/results.csv").find(
+                "VILD_TRPO_BCE/Pendulum-v0/Pendulum-v0-traj_type7_N*-VILD_TRPO_BCE-*_alp0.00_*_s*.csv.gz"),
             std::string::npos);
   EXPECT_EQ(col("ref_n", 2), 0);  // GAIL: theirs is PPO
   EXPECT_EQ(col("ref_n", 3), 0);  // UID: not the authors' method

@@ -128,8 +128,8 @@ ReferenceCell load_reference(const std::string& dir, const std::string& env,
       by_seed[std::stoull(m[1].str())] = e.path().string();
     }
     if (by_seed.empty()) continue;
-    cell.where = folder + "/" + env + "/ (traj_type7_N*" + suffix +
-                 (key.must_contain.empty() ? "" : ", *" + key.must_contain + "*") + ")";
+    cell.where = folder + "/" + env + "/" + env + "-traj_type7_N*" + suffix + "-" + folder + "-*" +
+                 (key.must_contain.empty() ? "" : key.must_contain + "*") + "_s*.csv.gz";
     std::vector<double> scores;
     for (const auto& [seed, file] : by_seed) {
       std::istringstream text(read_gz(file));

@@ -42,7 +42,7 @@ struct MethodResult {
   double best_context_mean = 0, best_context_se = 0;
   // the authors' runs of the same cell (ReportOptions::reference_dir): their final scores, mean
   // and s.e. over their seeds, and (mean - ref_mean) / sqrt(se^2 + ref_se^2) (se 0 for one seed)
-  std::string ref_where;  // which of their runs (folder/env/ and the filter); empty: none
+  std::string ref_where;  // which of their runs (a glob pattern under the folder); empty: none
   std::vector<double> ref_scores;
   std::vector<uint64_t> ref_seeds;
   std::vector<std::pair<std::vector<double>, std::vector<double>>> ref_curves;  // step, r_avg
