@@ -97,6 +97,37 @@ TEST(ExperimentPlan, MeasuredCostsGiveTheWallTimeAndTheCriticalPath) {
   fs::remove(d + ".json");
 }
 
+// a run of a method not measured yet costs what the task's measured runs of the same trainer
+// cost (the env stepping and the evaluations are the task's), before the default table; --only
+// plans the runs `run --only` would select, with costs from every measured run
+TEST(ExperimentPlan, OtherMethodsOfTheTaskBeforeTheDefaultTableAndOnlySelects) {
+  const std::string d = fresh_dir("plan_task");
+  write_file(d + ".json", R"J({
+  "name": "three", "seeds": [1, 2], "steps": 600,
+  "common_args": {"train": ["--algo", "trpo"]},
+  "tasks": [{"id": "p", "env": "Pendulum-v0"}, {"id": "q", "env": "Pendulum-v0"}],
+  "methods": [{"id": "a"}, {"id": "b", "args": ["--algo", "sac"]}, {"id": "c", "args": ["--trpo.batch-size", "300"]}]})J");
+  fake_finished(d + "/runs/p/a/seed1", 600, 120);  // 0.2 s per step
+  const auto costs = experiment::estimate_costs(experiment::load_spec(d + ".json", {"", d, ""}), d);
+  // runs in order: seed 1 p/a, p/b, p/c, q/a, q/b, q/c, then seed 2
+  ASSERT_EQ(costs.size(), 12u);
+  EXPECT_EQ(costs[2].run.id, "p/c/seed1");
+  EXPECT_EQ(costs[2].source, "task (trpo, other methods)");
+  EXPECT_NEAR(costs[2].rate, 0.2, 1e-12);
+  EXPECT_EQ(costs[1].source, "default (sac)");  // another trainer
+  EXPECT_EQ(costs[5].source, "default (trpo)");  // another task
+  EXPECT_EQ(costs[6].source, "task x method");   // p/a/seed2
+  auto r = run_vild("experiment plan " + d + ".json --cores 1 --out " + d + " --only p/c/");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("2 runs on 1 cores"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("expected wall time of the whole spec: 4m00s"), std::string::npos) << r.output;
+  r = run_vild("experiment plan " + d + ".json --cores 1 --only nothing/");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("that --only 'nothing/' selects"), std::string::npos) << r.output;
+  fs::remove_all(d);
+  fs::remove(d + ".json");
+}
+
 TEST(ExperimentRunOne, RunsTheIndexedRunSkipsItWhenFinishedAndRespectsItsLock) {
   const std::string d = fresh_dir("one");
   write_file(d + ".json", kSpec);

@@ -191,6 +191,9 @@ void add_experiment_command(CLI::App& app) {
   cpn->needs(nodes);
   pl->add_option("--out", pa->o.out_dir, "Experiment directory whose finished and running runs give measured costs");
   pl->add_option("--data", pa->data, "Directory of the demonstration data");
+  pl->add_option("--only", pa->o.only,
+                 "Plan only the runs whose id (task/method/seedS) contains one of these comma-separated strings, "
+                 "as `run --only` selects (the costs still come from every measured run)");
   pl->callback([pa] {
     std::vector<experiment::ExperimentSpec> specs;
     for (const auto& name : pa->specs) specs.push_back(experiment::load_spec(name, {pa->data, pa->o.out_dir, ""}));

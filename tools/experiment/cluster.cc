@@ -24,6 +24,7 @@
 
 #include "tools/experiment/launch.h"
 #include "tools/experiment/run_files.h"
+#include "tools/experiment/runner.h"
 #include "vild/error.h"
 #include "vild/logger.h"
 #include "vild/run_dir.h"
@@ -754,9 +755,26 @@ std::vector<PlannedRun> estimate_costs(const ExperimentSpec& spec, const std::st
     if (n > 0) {
       p.rate = sum / n;
       p.source = "task x method";
+      continue;
+    }
+    // then the task's measured runs of other methods with the same trainer: the env stepping and
+    // the evaluations (most of a run; 46% of a Walker2d VILD run is evaluation) are the task's,
+    // the updates differ by method (VILD's q_psi and omega steps are 8% of that run)
+    std::string t;
+    const double fallback = default_rate(p.run, &t);
+    for (const auto& q : out) {
+      std::string tq;
+      default_rate(q.run, &tq);
+      if (q.source == "measured" && q.run.task == p.run.task && tq == t) {
+        sum += q.rate;
+        ++n;
+      }
+    }
+    if (n > 0) {
+      p.rate = sum / n;
+      p.source = "task (" + t + ", other methods)";
     } else {
-      std::string t;
-      p.rate = default_rate(p.run, &t);
+      p.rate = fallback;
       p.source = "default (" + t + ")";
     }
   }
@@ -805,12 +823,14 @@ int print_plan(const std::vector<ExperimentSpec>& specs, const PlanOptions& o) {
     const std::string dir =
         specs.size() == 1 || o.out_dir.empty() ? o.out_dir : o.out_dir + "/" + spec.name;
     for (auto& p : estimate_costs(spec, dir)) {
+      if (!run_selected(p.run.id, o.only)) continue;  // the costs still use every measured run
       if (specs.size() > 1) p.run.id = spec.name + ":" + p.run.id;
       costs.push_back(std::move(p));
     }
     name += (name.empty() ? "" : " + ") + spec.name;
   }
-  VILD_CHECK(!costs.empty(), "plan: the spec has no runs");
+  VILD_CHECK(!costs.empty(), "plan: the spec has no runs",
+             o.only.empty() ? std::string() : " that --only '" + o.only + "' selects");
   std::map<std::string, int> sources;
   std::vector<double> total, remaining;
   double work = 0, left_work = 0;

@@ -96,6 +96,7 @@ Schedule schedule_longest_first(const std::vector<double>& durations, int slots)
 struct PlanOptions {
   int cores = 0, nodes = 0, cores_per_node = 0;
   std::string out_dir;  // measured costs and what is left (optional)
+  std::string only;     // plan only the runs `vild experiment run --only` would select
 };
 /// prints the plan of one spec, or of several as one schedule (--out DIR: DIR/<spec name> each)
 int print_plan(const std::vector<ExperimentSpec>& specs, const PlanOptions& o);
