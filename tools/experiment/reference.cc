@@ -55,7 +55,7 @@ std::string read_gz(const std::string& path) {
   const std::string why = err == Z_OK || err == Z_STREAM_END ? "" : std::string(msg ? msg : "?");
   gzclose(f);
   VILD_CHECK(n == 0 && why.empty(), "reference curve '", path, "': not a readable gzip file (",
-             why.empty() ? "read error" : why, "); re-copy it from the reference results");
+             why.empty() ? "read error" : why, "); re-copy it from the reference results, or report with --no-reference");
   return text;
 }
 
