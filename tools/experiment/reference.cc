@@ -55,7 +55,8 @@ std::string read_gz(const std::string& path) {
   const std::string why = err == Z_OK || err == Z_STREAM_END ? "" : std::string(msg ? msg : "?");
   gzclose(f);
   VILD_CHECK(n == 0 && why.empty(), "reference curve '", path, "': not a readable gzip file (",
-             why.empty() ? "read error" : why, "); re-copy it from the reference results, or report with --no-reference");
+             why.empty() ? "read error" : why,
+             "); re-copy it from the reference results, or report with --no-reference");
   return text;
 }
 
@@ -76,11 +77,11 @@ bool reference_key(const std::vector<std::string>& run_args, ReferenceKey* key) 
     return true;
   }
   if (command != "train") return false;
-  const std::string algo = upper(arg_value(run_args, "--algo").empty() ? "trpo"
-                                                                       : arg_value(run_args, "--algo"));
-  static const std::map<std::string, std::string> kIl = {{"vild", "VILD"}, {"gail", "GAIL"},
-                                                         {"airl", "AIRL"}, {"meirl", "IRL"},
-                                                         {"vail", "VAIL"}, {"infogail", "INFOGAIL"}};
+  const std::string algo =
+      upper(arg_value(run_args, "--algo").empty() ? "trpo" : arg_value(run_args, "--algo"));
+  static const std::map<std::string, std::string> kIl = {
+      {"vild", "VILD"}, {"gail", "GAIL"}, {"airl", "AIRL"},
+      {"meirl", "IRL"}, {"vail", "VAIL"}, {"infogail", "INFOGAIL"}};
   const auto it = kIl.find(method);
   if (it == kIl.end()) return false;
   const std::string base = it->second + "_" + algo;
@@ -96,10 +97,14 @@ bool reference_key(const std::vector<std::string>& run_args, ReferenceKey* key) 
 
 bool reference_dataset_suffix(const std::string& noise, std::string* suffix) {
   const std::string n = lower(noise);
-  if (n == "normal" || n.empty()) *suffix = "";
-  else if (n == "sdntn") *suffix = "_SDNTN";
-  else if (n == "heuristic") *suffix = "_heuristic";
-  else return false;
+  if (n == "normal" || n.empty())
+    *suffix = "";
+  else if (n == "sdntn")
+    *suffix = "_SDNTN";
+  else if (n == "heuristic")
+    *suffix = "_heuristic";
+  else
+    return false;
   return true;
 }
 
@@ -115,8 +120,9 @@ ReferenceCell load_reference(const std::string& dir, const std::string& env,
     if (!fs::is_directory(d, ec)) continue;
     // <env>-traj_type7_N<pairs><suffix>-<folder>-<hyper-parameters>_s<seed>.csv.gz
     std::string env_re;
-    for (char c : env) env_re += std::isalnum(static_cast<unsigned char>(c)) ? std::string(1, c)
-                                                                             : std::string("\\") + c;
+    for (char c : env)
+      env_re +=
+          std::isalnum(static_cast<unsigned char>(c)) ? std::string(1, c) : std::string("\\") + c;
     const std::regex name(env_re + "-traj_type7_N[0-9]+" + suffix + "-" + folder +
                           "-.*_s([0-9]+)\\.csv\\.gz");
     std::map<uint64_t, std::string> by_seed;

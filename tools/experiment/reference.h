@@ -37,7 +37,7 @@ struct ReferenceRun {
 };
 
 struct ReferenceCell {
-  std::string where;  // the runs as a glob pattern under the reference folder
+  std::string where;               // the runs as a glob pattern under the reference folder
   std::vector<ReferenceRun> runs;  // by seed
   double mean = 0, se = 0;         // over runs (NaN when there is none)
 };
