@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -32,6 +33,18 @@ CsvLogger::CsvLogger(const std::string& path, std::vector<std::string> columns, 
     std::string first;
     std::getline(in, first);
     if (!first.empty()) {
+      if (first != header && header.rfind(first + ",", 0) == 0) {
+        // a run written before this build added columns (e.g. metrics.csv's time/... of a
+        // learner): the file gets the new header, and its rows empty fields for the new columns
+        const size_t extra =
+            columns_.size() - static_cast<size_t>(std::count(first.begin(), first.end(), ',')) - 1;
+        std::string text = header + "\n", line;
+        while (std::getline(in, line))
+          if (!line.empty()) text += line + std::string(extra, ',') + "\n";
+        in.close();
+        atomic_write_file(path, text);
+        first = header;
+      }
       VILD_CHECK(first == header, "cannot append to '", path, "': its header is '", first,
                  "', expected '", header, "' (use a new --out directory)");
       write_header = false;

@@ -8,8 +8,10 @@
 namespace vild {
 
 /// Appends rows to a CSV file with a fixed header. Each row is flushed, so a killed run loses
-/// nothing it logged. Opening an existing file with the same header appends (resume); with a
-/// different header, it throws.
+/// nothing it logged. Opening an existing file with the same header appends (resume). A header
+/// that is the start of this one (a run written before columns were added at the end) is
+/// rewritten with the new header and empty fields for the new columns, then appended to; any
+/// other header throws.
 class CsvLogger {
  public:
   CsvLogger(const std::string& path, std::vector<std::string> columns, bool append);

@@ -7,6 +7,7 @@
 #include <torch/serialize.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -64,11 +65,28 @@ TEST_P(OldRunResumes, ToTheSameProgress) {
   const auto want = deterministic_rows((kFixtures / c.name / "expected.csv").string());
   ASSERT_GT(want.size(), 2u);
   EXPECT_EQ(got, want);
+  // a metrics.csv from before columns were added (VILD's time/q_psi_ms ...) gets the new header,
+  // its old rows empty fields for them
+  if (file_exists(dir + "/metrics.csv")) {
+    std::istringstream text(read_text_file(dir + "/metrics.csv"));
+    std::string header, line;
+    std::getline(text, header);
+    const auto commas = [](const std::string& l) { return std::count(l.begin(), l.end(), ','); };
+    int rows = 0;
+    for (; std::getline(text, line); ++rows) EXPECT_EQ(commas(line), commas(header)) << line;
+    EXPECT_GT(rows, 1);
+    if (std::string(c.name) == "trpo_vild") {
+      EXPECT_NE(header.find(",time/q_psi_ms,"), std::string::npos) << header;
+    }
+  }
   fs::remove_all(dir);
 }
 
+// trpo_vild: VILD (IS) under TRPO, written by the build of c605f01 (before the run loop redesign
+// and before VILD's time/... metrics columns), stopped at 1500 of 3000 steps
 INSTANTIATE_TEST_SUITE_P(V1, OldRunResumes,
                          ::testing::Values(Case{"trpo_infogail", "train --steps 3000"},
+                                           Case{"trpo_vild", "train --steps 3000"},
                                            Case{"bcd", "bc --steps 400"}),
                          [](const ::testing::TestParamInfo<Case>& p) {
                            return std::string(p.param.name);

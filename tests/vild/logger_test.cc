@@ -36,8 +36,17 @@ TEST(CsvLogger, WritesAppendsAndTruncates) {
   }
   EXPECT_EQ(read_text_file(path), "step,value\n0,1.5\n10,\n20,-3\n");
   EXPECT_THROW(CsvLogger(path, {"step", "other"}, true), Error);
+  EXPECT_THROW(CsvLogger(path, {"step"}, true), Error);  // columns dropped: refused
+  EXPECT_THROW(CsvLogger(path, {"step", "valu", "x"}, true), Error);
+  EXPECT_EQ(read_text_file(path), "step,value\n0,1.5\n10,\n20,-3\n");  // refusals change nothing
   CsvLogger::truncate_after(path, 10);
   EXPECT_EQ(read_text_file(path), "step,value\n0,1.5\n10,\n");
+  // a file written before two columns were added at the end: the new header, empty fields
+  {
+    CsvLogger log(path, {"step", "value", "time/a_ms", "time/b_ms"}, true);
+    log.write({30, 2, 0.5, 0.25});
+  }
+  EXPECT_EQ(read_text_file(path), "step,value,time/a_ms,time/b_ms\n0,1.5,,\n10,,,\n30,2,0.5,0.25\n");
 }
 
 TEST(RunDir, CreatesLayoutAndWritesAtomically) {
