@@ -27,6 +27,30 @@ namespace vild {
 
 namespace {
 
+// the learned reward's range on each RL batch, as the authors' logs record it (d_min, d_max;
+// reference_results README): the trainer's rewards pass through unchanged
+class RewardRange final : public RewardFunction {
+ public:
+  explicit RewardRange(RewardFunction& inner) : inner_(inner) {}
+  at::Tensor reward(const TransitionBatch& batch) override {
+    at::Tensor r = inner_.reward(batch);
+    if (r.numel() > 0) {
+      const auto [lo, hi] = at::aminmax(r);
+      min_ = lo.item<double>();
+      max_ = hi.item<double>();
+    }
+    return r;
+  }
+  void add_to(Metrics& m) const {
+    m.emplace_back("reward/batch_min", min_);
+    m.emplace_back("reward/batch_max", max_);
+  }
+
+ private:
+  RewardFunction& inner_;
+  double min_ = NAN, max_ = NAN;
+};
+
 // the body's scalars and random streams in the loop state (format vild-checkpoint-1)
 struct EnvBodyState {
   std::string env_id, algo, method;
@@ -284,8 +308,10 @@ struct TrainLoop::Impl : RunBody {
       if (learner) {
         const TransitionBatch all = timed_batch([&] { return buffer->all(); });
         Metrics m = reward_updates(all, learner->updates_per_rl_update(true), step);
-        Metrics t = rl_update([&] { return trainer.update(*buffer, reward_fn()); });
+        RewardRange range(reward_fn());
+        Metrics t = rl_update([&] { return trainer.update(*buffer, range); });
         t.insert(t.end(), m.begin(), m.end());
+        range.add_to(t);
         metrics.add(t);
       } else {
         metrics.add(rl_update([&] { return trainer.update(*buffer, reward_fn()); }));
@@ -300,8 +326,10 @@ struct TrainLoop::Impl : RunBody {
           const TransitionBatch b =
               timed_batch([&] { return buffer->sample(trainer.batch_size()); });
           Metrics m = reward_updates(b, learner->updates_per_rl_update(false), step);
-          Metrics t = rl_update([&] { return trainer.update_on(b, reward_fn()); });
+          RewardRange range(reward_fn());
+          Metrics t = rl_update([&] { return trainer.update_on(b, range); });
           t.insert(t.end(), m.begin(), m.end());
+          range.add_to(t);
           metrics.add(t);
         } else {
           metrics.add(rl_update([&] { return trainer.update(*buffer, reward_fn()); }));

@@ -99,6 +99,16 @@ TEST_P(IlMethods, SeededSmokeRunOnPendulum) {
   std::string header;
   std::getline(mi, header);
   EXPECT_NE(header.find(m + "/loss"), std::string::npos) << header;
+  // and the learned reward's range on the RL batches (the authors' d_min, d_max)
+  const Csv mc = read_csv(rd.root + "/metrics.csv");
+  const int lo = column(mc, "reward/batch_min"), hi = column(mc, "reward/batch_max");
+  ASSERT_GE(lo, 0) << header;
+  ASSERT_GE(hi, 0) << header;
+  ASSERT_FALSE(mc.rows.empty());
+  for (const auto& row : mc.rows) {
+    EXPECT_TRUE(std::isfinite(row[static_cast<size_t>(lo)]));
+    EXPECT_LT(row[static_cast<size_t>(lo)], row[static_cast<size_t>(hi)]);
+  }
   if (m == "vail") {
     EXPECT_GE(column(c, "vail_beta"), 0);
   }
