@@ -89,6 +89,17 @@ TEST(ExperimentSpec, ExpandsRunsSeedMajorWithDataDrivenArguments) {
   EXPECT_EQ(runs[1].start_args[9], "--torch-threads");
 }
 
+TEST(ExperimentSpec, ArgValueTakesTheLastOfEitherForm) {
+  using vild::experiment::arg_value;
+  const std::vector<std::string> a = {"train", "--algo", "sac", "--env=Ant-v2", "--algo=ppo", "--is"};
+  EXPECT_EQ(arg_value(a, "--algo"), "ppo");
+  EXPECT_EQ(arg_value(a, "--env"), "Ant-v2");
+  EXPECT_EQ(arg_value(a, "--is"), "");      // no value after it
+  EXPECT_EQ(arg_value(a, "--method"), "");  // absent
+  EXPECT_EQ(arg_value({"train", "--algo=ppo", "--algo", "trpo"}, "--algo"), "trpo");
+  EXPECT_EQ(arg_value({"train", "--algorithm", "x"}, "--algo"), "");
+}
+
 TEST(ExperimentSpec, RejectsMistakesClearly) {
   auto parse = [](const std::string& text) { return experiment::parse_spec(Json::parse(text), {"/d", "/o", "/s"}); };
   const std::string ok_tail = R"J("tasks": [{"id": "a", "env": "Pendulum-v0"}], "methods": [{"id": "m"}])J";

@@ -683,13 +683,10 @@ double default_rate(const RunSpec& run, std::string* trainer) {
   // seconds per step of one run on one core, evaluations included (docs/experiments.md "Planning":
   // from this project's measurements; DIR's own measurements replace them as soon as runs have
   // progress rows)
-  std::string t = run.start_args.empty() ? "train" : run.start_args[0], env, method;
-  if (t == "train") t = "trpo";
-  for (size_t i = 0; i + 1 < run.start_args.size(); ++i) {
-    if (run.start_args[0] == "train" && run.start_args[i] == "--algo") t = run.start_args[i + 1];
-    if (run.start_args[i] == "--env") env = run.start_args[i + 1];
-    if (run.start_args[i] == "--method") method = run.start_args[i + 1];
-  }
+  const std::vector<std::string>& a = run.start_args;
+  std::string t = a.empty() ? "train" : a[0];
+  if (t == "train") t = arg_value(a, "--algo").empty() ? "trpo" : arg_value(a, "--algo");
+  const std::string env = arg_value(a, "--env"), method = arg_value(a, "--method");
   if (trainer) *trainer = t + (method == "infogail" ? ", infogail" : "");
   struct Cost {
     const char* trainer;
@@ -743,7 +740,11 @@ std::vector<PlannedRun> estimate_costs(const ExperimentSpec& spec, const std::st
     out.push_back(std::move(p));
   }
   // the rest: the mean of their task x method's measured runs, else the default table
-  for (auto& p : out) {
+  std::vector<std::string> trainers(out.size());
+  std::vector<double> fallbacks(out.size());
+  for (size_t k = 0; k < out.size(); ++k) fallbacks[k] = default_rate(out[k].run, &trainers[k]);
+  for (size_t k = 0; k < out.size(); ++k) {
+    auto& p = out[k];
     if (p.rate > 0) continue;
     double sum = 0;
     int n = 0;
@@ -760,12 +761,10 @@ std::vector<PlannedRun> estimate_costs(const ExperimentSpec& spec, const std::st
     // then the task's measured runs of other methods with the same trainer: the env stepping and
     // the evaluations (most of a run; 46% of a Walker2d VILD run is evaluation) are the task's,
     // the updates differ by method (VILD's q_psi and omega steps are 8% of that run)
-    std::string t;
-    const double fallback = default_rate(p.run, &t);
-    for (const auto& q : out) {
-      std::string tq;
-      default_rate(q.run, &tq);
-      if (q.source == "measured" && q.run.task == p.run.task && tq == t) {
+    const std::string& t = trainers[k];
+    for (size_t j = 0; j < out.size(); ++j) {
+      const auto& q = out[j];
+      if (q.source == "measured" && q.run.task == p.run.task && trainers[j] == t) {
         sum += q.rate;
         ++n;
       }
@@ -774,7 +773,7 @@ std::vector<PlannedRun> estimate_costs(const ExperimentSpec& spec, const std::st
       p.rate = sum / n;
       p.source = "task (" + t + ", other methods)";
     } else {
-      p.rate = fallback;
+      p.rate = fallbacks[k];
       p.source = "default (" + t + ")";
     }
   }

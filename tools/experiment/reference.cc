@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "tools/experiment/run_files.h"
+#include "tools/experiment/spec.h"
 #include "vild/error.h"
 #include "vild/stats.h"
 
@@ -21,16 +22,6 @@ namespace fs = std::filesystem;
 namespace vild::experiment {
 
 namespace {
-
-// the value after `flag` in args ("" if absent; the last one wins, as CLI11's)
-std::string arg_value(const std::vector<std::string>& args, const std::string& flag) {
-  std::string v;
-  for (size_t i = 0; i + 1 < args.size(); ++i)
-    if (args[i] == flag) v = args[i + 1];
-  for (const auto& a : args)
-    if (a.rfind(flag + "=", 0) == 0) v = a.substr(flag.size() + 1);
-  return v;
-}
 
 std::string upper(std::string s) {
   for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));

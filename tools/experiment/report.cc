@@ -45,10 +45,13 @@ std::string csv_field(const std::string& s) {
   return q + "\"";
 }
 
-// <dir>/runs/<task>/<method>/seed<S> as `vild experiment run` writes it, or <dir>/<task>/... as the
-// repository's results/<spec>/ keep them (no runs/ folder)
-std::string run_dir_of(const std::string& dir, const std::string& task, const std::string& method, uint64_t seed) {
-  const std::string root = fs::is_directory(dir + "/runs") ? dir + "/runs/" : dir + "/";
+// the folder holding <task>/<method>/seed<S>: <dir>/runs/ as `vild experiment run` writes it, or
+// <dir>/ as the repository's results/<spec>/ keep them (no runs/ folder)
+std::string runs_root(const std::string& dir) {
+  return fs::is_directory(dir + "/runs") ? dir + "/runs/" : dir + "/";
+}
+
+std::string run_dir_of(const std::string& root, const std::string& task, const std::string& method, uint64_t seed) {
   return root + task + "/" + method + "/seed" + std::to_string(seed);
 }
 
@@ -96,6 +99,7 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
   Report rep;
   const size_t w = static_cast<size_t>(spec.final_window);
   const std::vector<RunSpec> all_runs = expand_runs(spec, dir);
+  const std::string root = runs_root(dir);
   for (const auto& t : spec.tasks) {
     const size_t first = rep.results.size();
     for (const auto& m : spec.methods) {
@@ -106,7 +110,7 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
       r.method_name = m.name;
       r.n_runs = static_cast<int>(spec.seeds.size());
       for (uint64_t seed : spec.seeds) {
-        const std::string run = run_dir_of(dir, t.id, m.id, seed);
+        const std::string run = run_dir_of(root, t.id, m.id, seed);
         if (!scored(run, o)) continue;
         const Csv csv = read_csv(RunDir{run}.progress_csv());
         const auto curve = finite(csv.column("eval_return_mean"));
@@ -177,7 +181,7 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
     for (const auto& m : spec.methods)
       for (uint64_t seed : spec.seeds) {
         ++total;
-        finished += run_state(run_dir_of(dir, t.id, m.id, seed)) == RunState::kFinished;
+        finished += run_state(run_dir_of(root, t.id, m.id, seed)) == RunState::kFinished;
       }
   md << "# Experiment " << spec.name << "\n\n";
   if (!spec.description.empty()) md << spec.description << "\n\n";
@@ -265,6 +269,7 @@ int write_report(const ReportOptions& o) {
              "`vild experiment run`");
   const ExperimentSpec spec = parse_spec(read_json_file(o.dir + "/spec.json"), SpecContext{"-", o.dir, o.dir});
   const std::string out = o.out.empty() ? o.dir + "/report" : o.out;
+  const std::string root = runs_root(o.dir);
   make_dirs(out);
   Report rep = compute_report(spec, o.dir, o);
 
@@ -304,7 +309,7 @@ int write_report(const ReportOptions& o) {
       std::vector<std::vector<double>> estimates;
       std::vector<double> truth = t.cov_true, rhos;
       for (uint64_t seed : spec.seeds) {
-        const std::string run = run_dir_of(o.dir, t.id, m.id, seed);
+        const std::string run = run_dir_of(root, t.id, m.id, seed);
         const Csv c = read_csv(RunDir{run}.progress_csv());
         if (c.rows.empty()) continue;
         runs.emplace_back(c.column("step"), c.column("eval_return_mean"));

@@ -99,6 +99,17 @@ std::string default_data_dir(const std::string& spec_dir) {
 
 }  // namespace
 
+std::string arg_value(const std::vector<std::string>& args, const std::string& flag) {
+  std::string v;
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == flag && i + 1 < args.size())
+      v = args[i + 1];
+    else if (args[i].rfind(flag + "=", 0) == 0)
+      v = args[i].substr(flag.size() + 1);
+  }
+  return v;
+}
+
 std::string format_level(double level) { return fmt::format("{:.2f}", level); }
 
 std::string substitute(const std::string& s, const std::map<std::string, std::string>& vars) {

@@ -72,6 +72,10 @@ ExperimentSpec load_spec(const std::string& path, SpecContext ctx, std::string* 
 /// first, so partial results cover every method); `vild` arguments of each run
 std::vector<RunSpec> expand_runs(const ExperimentSpec& spec, const std::string& out_dir);
 
+/// the value of `flag` in a run's arguments, `--flag v` or `--flag=v` ("" if absent; the last one
+/// wins, as with CLI11)
+std::string arg_value(const std::vector<std::string>& args, const std::string& flag);
+
 /// replaces ${name} in `s` by vars[name]; throws naming an unknown variable
 std::string substitute(const std::string& s, const std::map<std::string, std::string>& vars);
 
