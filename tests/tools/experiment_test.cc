@@ -91,7 +91,8 @@ TEST(ExperimentSpec, ExpandsRunsSeedMajorWithDataDrivenArguments) {
 
 TEST(ExperimentSpec, ArgValueTakesTheLastOfEitherForm) {
   using vild::experiment::arg_value;
-  const std::vector<std::string> a = {"train", "--algo", "sac", "--env=Ant-v2", "--algo=ppo", "--is"};
+  const std::vector<std::string> a = {"train",        "--algo",     "sac",
+                                      "--env=Ant-v2", "--algo=ppo", "--is"};
   EXPECT_EQ(arg_value(a, "--algo"), "ppo");
   EXPECT_EQ(arg_value(a, "--env"), "Ant-v2");
   EXPECT_EQ(arg_value(a, "--is"), "");      // no value after it

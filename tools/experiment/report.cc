@@ -51,7 +51,8 @@ std::string runs_root(const std::string& dir) {
   return fs::is_directory(dir + "/runs") ? dir + "/runs/" : dir + "/";
 }
 
-std::string run_dir_of(const std::string& root, const std::string& task, const std::string& method, uint64_t seed) {
+std::string run_dir_of(const std::string& root, const std::string& task, const std::string& method,
+                       uint64_t seed) {
   return root + task + "/" + method + "/seed" + std::to_string(seed);
 }
 
