@@ -9,10 +9,12 @@
 #include <fstream>
 #include <sstream>
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include "tests/tools/test_util.h"
 #include "tools/experiment/cluster.h"
+#include "tools/experiment/plan.h"
 #include "tools/experiment/run_files.h"
 #include "vild/json_io.h"
 #include "vild/run_dir.h"
@@ -93,6 +95,68 @@ TEST(ExperimentPlan, MeasuredCostsGiveTheWallTimeAndTheCriticalPath) {
   EXPECT_NEAR(c3[1].rate, 1.6e-3, 1e-12);
   r = run_vild("experiment plan " + d + ".json --cores 2 --nodes 2 --cores-per-node 2");
   EXPECT_NE(r.exit_code, 0) << r.output;
+  fs::remove_all(d);
+  fs::remove(d + ".json");
+}
+
+// a running run takes the share of the time its finished twin (same task x method) had spent by
+// its step: speeds change over a run (VILD's q_step 10 in the first quarter), which its recent
+// rate does not know; `plan --check` plans each finished run from the others
+TEST(ExperimentPlan, RunningRunFollowsItsFinishedTwinAndCheckPlansEachFinishedRunFromTheOthers) {
+  const std::string d = fresh_dir("plan_profile");
+  write_file(d + ".json", kSpec);
+  // p/a/seed1: 0.4 s per step up to step 200, then 0.2 (160 s in all)
+  write_file(d + "/runs/p/a/seed1/progress.csv",
+             "step,wall_s,eval_return_mean\n0,0,-1\n100,40,-1\n200,80,-1\n300,100,-1\n400,120,-1\n"
+             "500,140,-1\n600,160,-1\n");
+  write_file(d + "/runs/p/a/seed1/summary.json", R"J({"final_score": 0, "steps": 600, "wall_s": 160})J");
+  fake_finished(d + "/runs/p/b/seed1", 600, 400);
+  // p/a/seed2 at step 200 after 100 s: half of its twin's time -> 200 s in all (its recent rate,
+  // 0.5 s per step, would say 100 + 400 x 0.5 = 300)
+  write_file(d + "/runs/p/a/seed2/progress.csv", "step,wall_s,eval_return_mean\n0,0,-1\n100,50,-1\n200,100,-1\n");
+  const auto spec = experiment::load_spec(d + ".json", {"", d, ""});
+  const auto costs = experiment::estimate_costs(spec, d);
+  ASSERT_EQ(costs.size(), 4u);
+  EXPECT_EQ(costs[2].run.id, "p/a/seed2");
+  EXPECT_EQ(costs[2].source, "measured");
+  EXPECT_NEAR(costs[2].total_s, 200, 1e-9);
+  EXPECT_NEAR(costs[2].remaining_s, 100, 1e-9);
+  EXPECT_NEAR(costs[2].rate, 200.0 / 600, 1e-12);
+  // hidden: p/a/seed1 is costed from p/a/seed2, which has no finished twin left: its recent rate
+  const auto hidden = experiment::estimate_costs(spec, d, {"p/a/seed1"});
+  EXPECT_EQ(hidden[0].source, "task x method");
+  EXPECT_NEAR(hidden[0].total_s, 300, 1e-9);
+  EXPECT_NEAR(hidden[0].remaining_s, 300, 1e-9);
+  EXPECT_NEAR(hidden[2].total_s, 300, 1e-9);
+  auto r = run_vild("experiment plan " + d + ".json --out " + d + " --check --cores 2");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("plan --check: 2 finished run(s)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(" 5m00s      2m40s    +88%  task x method"),
+            std::string::npos)
+      << r.output;
+  // p/b (SAC) has no other measured run of its trainer: the default table, 1.6e-3 s x 600 steps
+  EXPECT_NE(r.output.find(" 1s      6m40s   -100%  default (sac)"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("within 25%: 0 of 2; median error 94%, largest 100% (p/b/seed1)"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("these runs on 2 core(s), longest first: planned 5m00s, at their measured costs 6m40s"),
+            std::string::npos)
+      << r.output;
+  r = run_vild("experiment plan " + d + ".json --check --cores 2");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("plan --check: give --out DIR"), std::string::npos) << r.output;
+  r = run_vild("experiment plan " + d + ".json --out " + d + " --check --only p/b/seed2");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("has no finished run that --only 'p/b/seed2' selects"), std::string::npos) << r.output;
+  // the recent rate is the last 20 intervals: 30 rows, 1 s per step up to row 9, then 0.5
+  std::string rows = "step,wall_s\n";
+  for (int i = 0; i < 30; ++i) rows += fmt::format("{},{}\n", 10 * i, i <= 9 ? 10.0 * i : 90 + 5.0 * (i - 9));
+  write_file(d + "/runs/p/b/seed2/progress.csv", rows);
+  double step = 0, wall = 0, recent = 0;
+  ASSERT_TRUE(experiment::last_progress(d + "/runs/p/b/seed2", &step, &wall, &recent));
+  EXPECT_DOUBLE_EQ(step, 290);
+  EXPECT_DOUBLE_EQ(recent, 0.5);  // rows 9..29 (with row 8 too: 110 s / 210 steps)
   fs::remove_all(d);
   fs::remove(d + ".json");
 }

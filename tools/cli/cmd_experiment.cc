@@ -7,6 +7,7 @@
 
 #include "tools/cli/cli.h"
 #include "tools/experiment/cluster.h"
+#include "tools/experiment/plan.h"
 #include "tools/experiment/reference.h"
 #include "tools/experiment/report.h"
 #include "tools/experiment/runner.h"
@@ -194,6 +195,9 @@ void add_experiment_command(CLI::App& app) {
   pl->add_option("--only", pa->o.only,
                  "Plan only the runs whose id (task/method/seedS) contains one of these comma-separated strings, "
                  "as `run --only` selects (the costs still come from every measured run)");
+  pl->add_flag("--check", pa->o.check,
+              "Check the cost model on --out DIR: every finished run planned as if it had not run (from the "
+              "other runs), next to the wall time it took (--cores optional: the schedule of those runs)");
   pl->callback([pa] {
     std::vector<experiment::ExperimentSpec> specs;
     for (const auto& name : pa->specs) specs.push_back(experiment::load_spec(name, {pa->data, pa->o.out_dir, ""}));

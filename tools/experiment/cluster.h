@@ -16,14 +16,14 @@
 //   runs its share one after another through the run-one path.
 // * `status DIR`: done / running / queued / failed per run from the run directories, attempt.json,
 //   the local runner's state.json, and squeue / sacct when they answer.
-// * `plan SPEC`: expected wall time on C cores (or N nodes x C cores) from measured seconds per step
-//   (DIR's finished and running runs), else a documented default cost table (docs/experiments.md).
+// Planning (`plan SPEC`, the MPI backend's schedule) is tools/experiment/plan.h.
 #pragma once
 
 #include <set>
 #include <string>
 #include <vector>
 
+#include "tools/experiment/plan.h"
 #include "tools/experiment/runner.h"
 #include "tools/experiment/spec.h"
 
@@ -62,43 +62,5 @@ std::set<std::string> failed_run_ids(const ExperimentSpec& spec, const std::stri
 
 /// prints done / running / queued / failed for every run of DIR, the failed ones with their log's tail
 int print_status(const std::string& out_dir, const std::string& data_dir);
-
-// ---------------------------------------------------------------- planning
-
-struct PlannedRun {
-  RunSpec run;
-  int index = 0;
-  double rate = 0;        // seconds per step
-  std::string source;     // "measured", "task x method", "default (<trainer>)"
-  double total_s = 0;     // the whole run
-  double remaining_s = 0; // what is left of it in DIR (0 when finished)
-};
-
-/// seconds per step of every run: its own measured rate in out_dir (finished: wall_s / steps;
-/// running or interrupted: the recent rate of progress.csv), else the mean of its task x method's
-/// measured runs, else default_rate()
-std::vector<PlannedRun> estimate_costs(const ExperimentSpec& spec, const std::string& out_dir);
-
-/// the cost table: seconds per env (or gradient) step of one run on one core, by trainer
-double default_rate(const RunSpec& run, std::string* trainer = nullptr);
-
-struct Schedule {
-  std::vector<std::vector<int>> slots;  // per slot (core / rank): positions in the input, in order
-  std::vector<double> load_s;           // per slot
-  double makespan_s = 0;
-  int critical_slot = 0;
-};
-
-/// longest-first list scheduling (LPT): each job, longest first, goes to the least loaded slot
-/// (ties: the lowest slot); deterministic
-Schedule schedule_longest_first(const std::vector<double>& durations, int slots);
-
-struct PlanOptions {
-  int cores = 0, nodes = 0, cores_per_node = 0;
-  std::string out_dir;  // measured costs and what is left (optional)
-  std::string only;     // plan only the runs `vild experiment run --only` would select
-};
-/// prints the plan of one spec, or of several as one schedule (--out DIR: DIR/<spec name> each)
-int print_plan(const std::vector<ExperimentSpec>& specs, const PlanOptions& o);
 
 }  // namespace vild::experiment

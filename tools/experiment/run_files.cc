@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
+#include <deque>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -112,29 +113,41 @@ bool last_progress(const std::string& run_dir, double* step, double* wall_s, dou
   if (recent_rate) *recent_rate = nan;
   std::ifstream in(RunDir{run_dir}.progress_csv());
   if (!in) return false;
-  std::string header, line, last, prev;
+  std::string header, line;
   if (!std::getline(in, header)) return false;
   const auto h = split_line(header);
   const auto si = std::find(h.begin(), h.end(), "step") - h.begin();
   const auto wi = std::find(h.begin(), h.end(), "wall_s") - h.begin();
-  int rows = 0;
-  while (std::getline(in, line))
-    if (split_line(line).size() == h.size()) {
-      prev = last;
-      last = line;
-      ++rows;
-    }
-  if (last.empty() || si >= static_cast<long>(h.size())) return false;
+  if (si >= static_cast<long>(h.size())) return false;
   const bool has_wall = wi < static_cast<long>(h.size());
-  const auto f = split_line(last);
-  *step = parse_field(f[si]);
-  *wall_s = has_wall ? parse_field(f[wi]) : nan;
-  if (recent_rate && has_wall && rows >= 3) {  // rows 0 and 1 may be all warm-up (random actions)
-    const auto g = split_line(prev);
-    const double ds = *step - parse_field(g[si]), dw = *wall_s - parse_field(g[wi]);
+  // (step, wall_s) of the last kRecentRows + 1 rows, and how many rows there are
+  std::deque<std::pair<double, double>> tail;
+  int rows = 0;
+  while (std::getline(in, line)) {
+    const auto f = split_line(line);
+    if (f.size() != h.size()) continue;
+    tail.emplace_back(parse_field(f[si]), has_wall ? parse_field(f[wi]) : nan);
+    if (static_cast<int>(tail.size()) > kRecentRows + 1) tail.pop_front();
+    ++rows;
+  }
+  if (tail.empty()) return false;
+  *step = tail.back().first;
+  *wall_s = tail.back().second;
+  if (recent_rate && has_wall && rows >= 3) {
+    // rows 0 and 1 may be all warm-up (random actions): the window starts at row 1 at the earliest
+    const size_t first = rows - 1 <= kRecentRows ? static_cast<size_t>(tail.size() - (rows - 1)) : 0;
+    const double ds = *step - tail[first].first, dw = *wall_s - tail[first].second;
     if (ds > 0 && dw >= 0) *recent_rate = dw / ds;
   }
   return std::isfinite(*step);
+}
+
+Json read_json_or_null(const std::string& path) {
+  try {
+    if (file_exists(path)) return read_json_file(path);
+  } catch (const std::exception&) {
+  }
+  return Json();
 }
 
 }  // namespace vild::experiment

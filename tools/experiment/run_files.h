@@ -31,10 +31,16 @@ enum class RunState { kNew, kInterrupted, kFinished };
 RunState run_state(const std::string& run_dir);
 const char* to_string(RunState s);
 
+/// rows of progress.csv behind last_progress()'s recent rate (100k steps at the MuJoCo specs'
+/// evaluation every 5000: one row is too noisy a clock, it holds one evaluation or none)
+constexpr int kRecentRows = 20;
 /// the latest logged step and wall time of a run (from the last row of progress.csv); false if
-/// none. `recent_rate` (optional): seconds per step between the last two rows, once there are at
-/// least 3 (NaN before) - the current speed, which the first rows (random actions, warm-up) do not
-/// show
+/// none. `recent_rate` (optional): seconds per step over the last kRecentRows rows (from row 1 on:
+/// rows 0 and 1 may be all warm-up, random actions), once there are at least 3 rows (NaN before)
+/// - the current speed, which the first rows do not show
 bool last_progress(const std::string& run_dir, double* step, double* wall_s, double* recent_rate = nullptr);
+
+/// the JSON in `path`, or null when it is missing or unreadable (a file being written)
+Json read_json_or_null(const std::string& path);
 
 }  // namespace vild::experiment
