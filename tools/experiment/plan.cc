@@ -31,21 +31,28 @@ double default_rate(const RunSpec& run, std::string* trainer) {
     const char* method;  // "" = any
     double s_per_step;
   };
+  // (the AVX2 2-core machine of 2026-12-18 where marked so; the others from the AVX-512 machine
+  // of earlier sessions, about 1.3-2x faster)
   static const Cost kTable[] = {
       {"bc", "", "", 5e-3},  // BC family: 2.3-7.4 ms per gradient step (docs/bc.md)
-      {"trpo", "", "infogail",
-       1.5e-3},  // HalfCheetah InfoGAIL: 310k steps in 462 s (10 contexts' evaluations)
-      {"sac", "Humanoid", "",
-       6e-3},                    // SAC update 3.4 ms + the reward learner's + evaluations (derived)
-      {"sac", "", "", 1.6e-3},   // Pendulum SAC: 30k steps in 45-49 s (docs/training.md)
-      {"ppo", "", "", 7e-4},     // LunarLander PPO: 300k steps in 97-345 s (docs/baselines.md)
-      {"trpo", "", "", 2.4e-4},  // HalfCheetah VILD: 5M steps in 16-24 min (docs/vild.md)
+      // HalfCheetah InfoGAIL, derived (2026-12-18): 10x a VILD run's evaluations (837 s of 2939 s
+      // per 10M evaluation steps) plus the rest of that run
+      {"trpo", "", "infogail", 2.1e-3},
+      // VILD (IS) + SAC, Humanoid, derived (2026-12-18): the off-policy step 19 ms on one thread
+      // (`vild bench vild`) plus env steps and evaluations, ~2 ms
+      {"sac", "Humanoid", "", 2.1e-2},
+      {"sac", "", "", 1.6e-3},  // Pendulum SAC: 30k steps in 45-49 s (docs/training.md)
+      {"ppo", "", "", 7e-4},    // LunarLander PPO: 300k steps in 97-345 s (docs/baselines.md)
+      // Walker2d VILD (IS) seed 1, 2026-12-18: 5M steps in 63 min (46% of it evaluation)
+      {"trpo", "Walker2d", "", 7.6e-4},
+      // HalfCheetah SDNTN VILD (IS) seeds 1-3, 2026-12-18: 5M steps in 33-49 min
+      {"trpo", "", "", 5.0e-4},
   };
   for (const auto& c : kTable)
     if (t == c.trainer && env.find(c.env) != std::string::npos &&
         (!*c.method || method == c.method))
       return c.s_per_step;
-  return 2.4e-4;
+  return 5.0e-4;
 }
 
 namespace {
