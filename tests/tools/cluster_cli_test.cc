@@ -149,6 +149,13 @@ TEST(ExperimentPlan, RunningRunFollowsItsFinishedTwinAndCheckPlansEachFinishedRu
   r = run_vild("experiment plan " + d + ".json --out " + d + " --check --only p/b/seed2");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("has no finished run that --only 'p/b/seed2' selects"), std::string::npos) << r.output;
+  // the same with the running run before its finished twin in the spec's order
+  fs::rename(d + "/runs/p/a/seed1", d + "/runs/p/a/twin");
+  fs::rename(d + "/runs/p/a/seed2", d + "/runs/p/a/seed1");
+  fs::rename(d + "/runs/p/a/twin", d + "/runs/p/a/seed2");
+  const auto swapped = experiment::estimate_costs(spec, d);
+  EXPECT_NEAR(swapped[0].total_s, 200, 1e-9);
+  EXPECT_NEAR(swapped[2].total_s, 160, 1e-9);
   // the recent rate is the last 20 intervals: 30 rows, 1 s per step up to row 9, then 0.5
   std::string rows = "step,wall_s\n";
   for (int i = 0; i < 30; ++i) rows += fmt::format("{},{}\n", 10 * i, i <= 9 ? 10.0 * i : 90 + 5.0 * (i - 9));

@@ -151,6 +151,8 @@ std::vector<PlannedRun> estimate_costs(const ExperimentSpec& spec, const std::st
   for (auto& p : out) {
     p.total_s = p.rate * static_cast<double>(p.run.steps);
     p.remaining_s *= p.rate;
+  }
+  for (auto& p : out) {
     const auto it = so_far.find(p.index);
     if (it == so_far.end()) continue;
     const auto [step, wall] = it->second;
