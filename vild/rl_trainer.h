@@ -52,6 +52,13 @@ class RlTrainer {
     throw Error(name() + ": update_on(batch) is for off-policy trainers");
   }
 
+  /// off-policy, optional: starts the parts of update_on(batch) that do not depend on the
+  /// rewards (SAC: the target's, the critics' and the actor's forward passes) on the trainer's
+  /// update threads, so that they overlap with the reward learner's update of the same batch; the
+  /// next update_on(batch) uses them (another batch: they are dropped). The results are the same
+  /// with and without it, and on any number of threads. The reward learner may read the trainer
+  /// meanwhile (entropy_coef, log_prob) but must not change it.
+  virtual void prepare_update_on(const TransitionBatch& /*batch*/) {}
   /// the entropy coefficient (TRPO/PPO: constant; SAC: the learned temperature)
   virtual double entropy_coef() const = 0;
   /// log pi(a|s) [B] under the current policy, no gradient (AIRL's discriminator needs it)

@@ -325,6 +325,7 @@ struct TrainLoop::Impl : RunBody {
           // the reference relabels and trains on the same minibatch the reward learner used
           const TransitionBatch b =
               timed_batch([&] { return buffer->sample(trainer.batch_size()); });
+          trainer.prepare_update_on(b);  // its reward-free part beside the reward learner's
           Metrics m = reward_updates(b, learner->updates_per_rl_update(false), step);
           RewardRange range(reward_fn());
           Metrics t = rl_update([&] { return trainer.update_on(b, range); });

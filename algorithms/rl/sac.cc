@@ -12,6 +12,7 @@
 #include <torch/serialize/output-archive.h>
 
 #include <chrono>
+#include <exception>
 #include <cmath>
 
 #include "algorithms/rl/rl_util.h"
@@ -95,7 +96,7 @@ Sac::Sac(int obs_dim, int act_dim, const SacConfig& config)
                                                       torch::optim::AdamOptions(config_.alpha_lr));
 }
 
-Sac::~Sac() = default;
+Sac::~Sac() { drop_phase1(); }
 
 double Sac::entropy_coef() const { return std::exp(log_alpha_.item<double>()); }
 
@@ -160,10 +161,72 @@ SquashedSample squashed_sample(const nets::GaussianPolicyImpl& policy, const at:
 
 }  // namespace
 
+// phase 1 of update_batch: everything before the rewards enter
+struct Sac::Phase1 {
+  TransitionBatch batch;  // (shallow copies: the tensors the passes read)
+  at::Tensor obs;         // batch.obs, contiguous
+  at::Tensor eps_next, eps_pi;
+  double alpha = 0;
+  int64_t k = 1;
+  // the target's next-state values, the critics' and the actor's passes on the batch
+  at::Tensor qt1, qt2, next_log_prob;
+  nets::MlpPass q1_pass, q2_pass;
+  SquashedSample pi;
+  TaskPool::Handle tasks[2];
+};
+
+std::unique_ptr<Sac::Phase1> Sac::start_phase1(const TransitionBatch& batch) {
+  auto ph = std::make_unique<Phase1>();
+  Phase1& p = *ph;
+  p.batch = batch;
+  p.obs = batch.obs.contiguous();
+  p.k = config_.antithetic ? 2 : 1;
+  p.alpha = std::exp(log_alpha_.item<double>());
+  // the noise in the reference's order: the target actor's draw, then the actor's (the tests'
+  // autograd oracle draws it with sample_full in that order and must see the same numbers)
+  const int64_t b = batch.size(), d_a = actor_->options().act_dim();
+  const auto f32 = at::TensorOptions(at::kFloat);
+  p.eps_next = at::randn({b, d_a}, gen_, f32);
+  p.eps_pi = at::randn({b, d_a}, gen_, f32);
+  // two tasks: a worker runs them beside the reward learner's update (prepare_update_on), or
+  // the worker and the waiting caller one each
+  p.tasks[0] = pool_->submit([this, &p] {
+    c10::NoGradGuard ng;
+    const SquashedSample next =
+        squashed_sample(*target_actor_->gaussian(), p.batch.next_obs, p.eps_next, p.k);
+    p.qt1 = nets::mlp_forward_shared_cached(*target_critic_->q1_net(), p.batch.next_obs, next.action)
+                .out.squeeze(1);
+    p.qt2 = nets::mlp_forward_shared_cached(*target_critic_->q2_net(), p.batch.next_obs, next.action)
+                .out.squeeze(1);
+    p.next_log_prob = next.log_prob;
+  });
+  p.tasks[1] = pool_->submit([this, &p] {
+    c10::NoGradGuard ng;
+    const at::Tensor x = at::cat({p.obs, p.batch.act}, -1);
+    p.q1_pass = nets::mlp_forward_cached(*critic_->q1_net(), x);
+    p.q2_pass = nets::mlp_forward_cached(*critic_->q2_net(), x);
+    p.pi = squashed_sample(*actor_->gaussian(), p.obs, p.eps_pi, p.k);
+  });
+  return ph;
+}
+
+void Sac::drop_phase1() {
+  if (!phase1_) return;
+  if (pool_)
+    for (const auto& t : phase1_->tasks) pool_->cancel(t);  // waits for a task that has started
+  phase1_.reset();
+}
+
+void Sac::prepare_update_on(const TransitionBatch& batch) {
+  drop_phase1();
+  phase1_ = start_phase1(batch);
+}
+
 // The update of spec §3.4 with hand-written backward passes (nets/mlp_pass.h). Phases, each a
-// set of tasks for the pool: (1) the critic target || the critics' and the actor's forward
-// passes; (2) the two critics' backward passes and Adam steps; (3) the actor's backward pass in
-// two row halves (always two, summed in order) || the target critic's soft update.
+// set of tasks for the pool: (1) the target's, the critics' and the actor's forward passes (one
+// task, started by prepare_update_on or here; they do not need the rewards); (2) the two critics'
+// backward passes and Adam steps; (3) the actor's backward pass in two row halves (always two,
+// summed in order) || the target critic's soft update.
 Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
   c10::NoGradGuard no_grad;
   using Clock = std::chrono::steady_clock;
@@ -173,50 +236,44 @@ Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& reward
   const auto t_start = Clock::now();
   const int64_t b = batch.size();
   const at::Tensor r = check_rewards(rewards, b, "Sac::update");
+  // phase 1 as prepared for this batch, else now
+  if (!phase1_ || !phase1_->batch.obs.is_same(batch.obs) || !phase1_->batch.act.is_same(batch.act) ||
+      !phase1_->batch.next_obs.is_same(batch.next_obs)) {
+    drop_phase1();
+    phase1_ = start_phase1(batch);
+  }
+  const std::unique_ptr<Phase1> ph = std::move(phase1_);
+  std::exception_ptr failed;
+  for (const auto& t : ph->tasks) {  // both end before ph goes (their passes write into it)
+    try {
+      pool_->wait(t);
+    } catch (...) {
+      if (!failed) failed = std::current_exception();
+    }
+  }
+  if (failed) std::rethrow_exception(failed);
   // mask = 1 - done; the reference's done includes the time limit (spec §10.8)
   const at::Tensor done =
       config_.bootstrap_truncated ? batch.terminated : at::max(batch.terminated, batch.truncated);
   const at::Tensor mask = 1.0 - done;
-  const int64_t k = config_.antithetic ? 2 : 1;
+  const int64_t k = ph->k;
   const int64_t rows = k * b;
   const int64_t d_a = actor_->options().act_dim();
-  const at::Tensor obs = batch.obs.contiguous();
-  const double alpha = std::exp(log_alpha_.item<double>());
+  const at::Tensor& obs = ph->obs;
+  const double alpha = ph->alpha;
   auto rep = [k](const at::Tensor& t) { return k == 1 ? t : at::cat({t, t}, 0); };
-  // the noise in the reference's order: the target actor's draw, then the actor's (the tests'
-  // autograd oracle draws it with sample_full in that order and must see the same numbers)
   const auto f32 = at::TensorOptions(at::kFloat);
-  const at::Tensor eps_next = at::randn({b, d_a}, gen_, f32);
-  const at::Tensor eps_pi = at::randn({b, d_a}, gen_, f32);
 
   const nets::MlpImpl& q1_net = *critic_->q1_net();
   const nets::MlpImpl& q2_net = *critic_->q2_net();
   const nets::GaussianPolicyImpl& actor = *actor_->gaussian();
 
-  // ---- phase 1 ----
-  at::Tensor y;
-  nets::MlpPass q1_pass, q2_pass;
-  SquashedSample pi;
-  pool_->run(
-      {[&] {
-         c10::NoGradGuard ng;
-         const SquashedSample next =
-             squashed_sample(*target_actor_->gaussian(), batch.next_obs, eps_next, k);
-         const at::Tensor qt1 =
-             nets::mlp_forward_shared_cached(*target_critic_->q1_net(), batch.next_obs, next.action)
-                 .out.squeeze(1);
-         const at::Tensor qt2 =
-             nets::mlp_forward_shared_cached(*target_critic_->q2_net(), batch.next_obs, next.action)
-                 .out.squeeze(1);
-         y = sac_critic_target(rep(r), rep(mask), qt1, qt2, next.log_prob, alpha, config_.gamma);
-       },
-       [&] {
-         c10::NoGradGuard ng;
-         const at::Tensor x = at::cat({obs, batch.act}, -1);
-         q1_pass = nets::mlp_forward_cached(q1_net, x);
-         q2_pass = nets::mlp_forward_cached(q2_net, x);
-         pi = squashed_sample(actor, obs, eps_pi, k);
-       }});
+  // ---- phase 1's end: the critic target with the rewards ----
+  const at::Tensor y =
+      sac_critic_target(rep(r), rep(mask), ph->qt1, ph->qt2, ph->next_log_prob, alpha, config_.gamma);
+  const nets::MlpPass& q1_pass = ph->q1_pass;
+  const nets::MlpPass& q2_pass = ph->q2_pass;
+  const SquashedSample& pi = ph->pi;
   const nets::MlpPass& trunk = pi.trunk;
   const at::Tensor &mean = pi.mean, &log_std_pre = pi.log_std_pre, &log_std = pi.log_std;
   const at::Tensor &noise = pi.noise, &action = pi.action, &log_pi = pi.log_prob;

@@ -96,6 +96,11 @@ class Sac final : public RlTrainer {
   Metrics update_on(const TransitionBatch& batch, RewardFunction& reward) override {
     return update_batch(batch, reward.reward(batch));
   }
+  /// draws the update's noise and starts phase 1 of update_batch (the target's, the critics'
+  /// and the actor's forward passes, none of which needs the rewards) as one task on the update
+  /// threads; update_batch(batch, ...) waits for it. With one update thread it runs inside that
+  /// wait, so the results never depend on the threads
+  void prepare_update_on(const TransitionBatch& batch) override;
   double entropy_coef() const override;
   /// log pi of a squashed action (atanh inversion; see TanhGaussianPolicy::log_prob)
   at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) override;
@@ -130,6 +135,10 @@ class Sac final : public RlTrainer {
   at::Generator gen_;
   int64_t updates_ = 0;
   std::unique_ptr<TaskPool> pool_;  // config_.update_threads
+  struct Phase1;                    // prepare_update_on's pending forward passes
+  std::unique_ptr<Phase1> phase1_;
+  std::unique_ptr<Phase1> start_phase1(const TransitionBatch& batch);
+  void drop_phase1();
 };
 
 /// registers the --sac.* options bound to `config` (help texts and defaults beside the fields)

@@ -600,7 +600,8 @@ TEST_F(RlTest, SacUpdateMatchesTheAutogradOracleAndIgnoresThreads) {
         Sac one(6, 3, cfg);
         cfg.update_threads = 2;
         Sac two(6, 3, cfg);
-        for (Sac* s : {&one, &two}) {
+        Sac prepared(6, 3, cfg);  // prepare_update_on first, its passes beside other work
+        for (Sac* s : {&one, &two, &prepared}) {
           nets::hard_update(*s->policy(), *reference.policy());
           nets::hard_update(*s->target_policy(), *reference.target_policy());
           nets::hard_update(*s->critic(), *reference.critic());
@@ -615,7 +616,15 @@ TEST_F(RlTest, SacUpdateMatchesTheAutogradOracleAndIgnoresThreads) {
           Metrics mr = oracle::sac_update(reference, batch, batch.reward);
           Metrics m1 = one.update_batch(batch, batch.reward);
           Metrics m2 = two.update_batch(batch, batch.reward);
+          prepared.prepare_update_on(batch);
+          // what a reward learner may do meanwhile: read the policy and the temperature
+          const double ec = prepared.entropy_coef();
+          const at::Tensor lp = prepared.log_prob(batch.obs, batch.act);
+          Metrics m3 = prepared.update_batch(batch, batch.reward);
+          EXPECT_GT(ec, 0);
+          EXPECT_EQ(lp.size(0), batch.size());
           for (const auto& kv : mr) {
+            EXPECT_EQ(metric(m3, kv.first), metric(m1, kv.first)) << kv.first << " prepared " << where;
             EXPECT_NEAR(metric(m1, kv.first), kv.second, 1e-4 * (1 + std::abs(kv.second)))
                 << kv.first << " update " << u << " " << where;
             EXPECT_EQ(metric(m1, kv.first), metric(m2, kv.first)) << kv.first << " " << where;
@@ -630,6 +639,7 @@ TEST_F(RlTest, SacUpdateMatchesTheAutogradOracleAndIgnoresThreads) {
             << where << ": max difference "
             << (params(one) - params(reference)).abs().max().item<double>();
         EXPECT_TRUE(at::equal(params(one), params(two))) << where;
+        EXPECT_TRUE(at::equal(params(one), params(prepared))) << where;
         EXPECT_EQ(one.log_alpha().item<double>() != 0.0, learn_alpha) << where;
         // the same random stream was used: the next action draws agree
         const at::Tensor o = at::randn({4, 6});

@@ -157,6 +157,7 @@ void time_off_policy(BenchReport& out, int threads, bool breakdown) {
   PartTimes vp, sp;
   const Timing full = time_it(
       [&] {
+        sac.prepare_update_on(b);  // as the training loop: SAC's forward passes beside VILD's update
         vp.add(vild.update(b, sac, 5000));
         sp.add(sac.update_on(b, vild.reward_function()));
       },
