@@ -12,8 +12,8 @@
 #include <torch/serialize/output-archive.h>
 
 #include <chrono>
-#include <exception>
 #include <cmath>
+#include <exception>
 
 #include "algorithms/rl/rl_util.h"
 #include "nets/gaussian.h"
@@ -194,10 +194,12 @@ std::unique_ptr<Sac::Phase1> Sac::start_phase1(const TransitionBatch& batch) {
     c10::NoGradGuard ng;
     const SquashedSample next =
         squashed_sample(*target_actor_->gaussian(), p.batch.next_obs, p.eps_next, p.k);
-    p.qt1 = nets::mlp_forward_shared_cached(*target_critic_->q1_net(), p.batch.next_obs, next.action)
-                .out.squeeze(1);
-    p.qt2 = nets::mlp_forward_shared_cached(*target_critic_->q2_net(), p.batch.next_obs, next.action)
-                .out.squeeze(1);
+    p.qt1 =
+        nets::mlp_forward_shared_cached(*target_critic_->q1_net(), p.batch.next_obs, next.action)
+            .out.squeeze(1);
+    p.qt2 =
+        nets::mlp_forward_shared_cached(*target_critic_->q2_net(), p.batch.next_obs, next.action)
+            .out.squeeze(1);
     p.next_log_prob = next.log_prob;
   });
   p.tasks[1] = pool_->submit([this, &p] {
@@ -237,8 +239,8 @@ Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& reward
   const int64_t b = batch.size();
   const at::Tensor r = check_rewards(rewards, b, "Sac::update");
   // phase 1 as prepared for this batch, else now
-  if (!phase1_ || !phase1_->batch.obs.is_same(batch.obs) || !phase1_->batch.act.is_same(batch.act) ||
-      !phase1_->batch.next_obs.is_same(batch.next_obs)) {
+  if (!phase1_ || !phase1_->batch.obs.is_same(batch.obs) ||
+      !phase1_->batch.act.is_same(batch.act) || !phase1_->batch.next_obs.is_same(batch.next_obs)) {
     drop_phase1();
     phase1_ = start_phase1(batch);
   }
@@ -269,8 +271,8 @@ Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& reward
   const nets::GaussianPolicyImpl& actor = *actor_->gaussian();
 
   // ---- phase 1's end: the critic target with the rewards ----
-  const at::Tensor y =
-      sac_critic_target(rep(r), rep(mask), ph->qt1, ph->qt2, ph->next_log_prob, alpha, config_.gamma);
+  const at::Tensor y = sac_critic_target(rep(r), rep(mask), ph->qt1, ph->qt2, ph->next_log_prob,
+                                         alpha, config_.gamma);
   const nets::MlpPass& q1_pass = ph->q1_pass;
   const nets::MlpPass& q2_pass = ph->q2_pass;
   const SquashedSample& pi = ph->pi;
