@@ -104,7 +104,10 @@ TEST(ExperimentPlan, MeasuredCostsGiveTheWallTimeAndTheCriticalPath) {
 // rate does not know; `plan --check` plans each finished run from the others
 TEST(ExperimentPlan, RunningRunFollowsItsFinishedTwinAndCheckPlansEachFinishedRunFromTheOthers) {
   const std::string d = fresh_dir("plan_profile");
-  write_file(d + ".json", kSpec);
+  // kSpec with a third seed: runs p/a/seed1, p/b/seed1, p/a/seed2, p/b/seed2, p/a/seed3, p/b/seed3
+  std::string spec3 = kSpec;
+  spec3.replace(spec3.find("\"seeds\": [1, 2]"), 15, "\"seeds\": [1, 2, 3]");
+  write_file(d + ".json", spec3);
   // p/a/seed1: 0.4 s per step up to step 200, then 0.2 (160 s in all)
   write_file(d + "/runs/p/a/seed1/progress.csv",
              "step,wall_s,eval_return_mean\n0,0,-1\n100,40,-1\n200,80,-1\n300,100,-1\n400,120,-1\n"
@@ -116,12 +119,16 @@ TEST(ExperimentPlan, RunningRunFollowsItsFinishedTwinAndCheckPlansEachFinishedRu
   write_file(d + "/runs/p/a/seed2/progress.csv", "step,wall_s,eval_return_mean\n0,0,-1\n100,50,-1\n200,100,-1\n");
   const auto spec = experiment::load_spec(d + ".json", {"", d, ""});
   const auto costs = experiment::estimate_costs(spec, d);
-  ASSERT_EQ(costs.size(), 4u);
+  ASSERT_EQ(costs.size(), 6u);
   EXPECT_EQ(costs[2].run.id, "p/a/seed2");
   EXPECT_EQ(costs[2].source, "measured");
   EXPECT_NEAR(costs[2].total_s, 200, 1e-9);
   EXPECT_NEAR(costs[2].remaining_s, 100, 1e-9);
   EXPECT_NEAR(costs[2].rate, 200.0 / 600, 1e-12);
+  // p/a/seed3 takes the mean of seed 1's 160 s and seed 2's 200 s (not of its recent 0.5 s/step)
+  EXPECT_EQ(costs[4].run.id, "p/a/seed3");
+  EXPECT_EQ(costs[4].source, "task x method");
+  EXPECT_NEAR(costs[4].total_s, 180, 1e-9);
   // hidden: p/a/seed1 is costed from p/a/seed2, which has no finished twin left: its recent rate
   const auto hidden = experiment::estimate_costs(spec, d, {"p/a/seed1"});
   EXPECT_EQ(hidden[0].source, "task x method");

@@ -110,6 +110,32 @@ std::vector<PlannedRun> estimate_costs(const ExperimentSpec& spec, const std::st
     p.remaining_s = done ? 0 : std::max(0.0, static_cast<double>(r.steps) - step);  // steps for now
     out.push_back(std::move(p));
   }
+  // a running run: the share of the time its task x method's finished runs had spent by its step
+  // (their speed changes over a run: VILD's q_step 10 in the first quarter, episode lengths), else
+  // the rest at its recent speed; its rate is then the whole run's, which the runs priced from it
+  // below take (its recent rate alone can be far off, e.g. while a build shares the machine)
+  std::map<int, std::pair<double, double>> running;  // index -> (total_s, remaining_s)
+  for (auto& p : out) {
+    const auto it = so_far.find(p.index);
+    if (it == so_far.end()) continue;
+    const auto [step, wall] = it->second;
+    double share = 0;
+    int n = 0;
+    for (const auto& q : out)
+      if (q.run.task == p.run.task && q.run.method == p.run.method && q.source == "measured" &&
+          !so_far.count(q.index) && q.run.steps == p.run.steps && q.rate > 0) {
+        const double f =
+            wall_share_at(q.run.dir, step, q.rate * static_cast<double>(q.run.steps));
+        if (std::isfinite(f) && f > 0 && f <= 1) {
+          share += f;
+          ++n;
+        }
+      }
+    const double left = p.remaining_s * p.rate;  // (remaining_s is in steps here)
+    const double total = n > 0 && wall > 0 ? wall * n / share : wall + left;
+    running[p.index] = {total, std::max(0.0, total - wall)};
+    p.rate = total / static_cast<double>(p.run.steps);
+  }
   // the rest: the mean of their task x method's measured runs, else the default table
   std::vector<std::string> trainers(out.size());
   std::vector<double> fallbacks(out.size());
@@ -153,26 +179,10 @@ std::vector<PlannedRun> estimate_costs(const ExperimentSpec& spec, const std::st
     p.remaining_s *= p.rate;
   }
   for (auto& p : out) {
-    const auto it = so_far.find(p.index);
-    if (it == so_far.end()) continue;
-    const auto [step, wall] = it->second;
-    // a running run: the share of the time its task x method's finished runs had spent by this
-    // step (their speed changes over a run: VILD's q_step 10 in the first quarter, episode
-    // lengths), else the rest at its recent speed
-    double share = 0;
-    int n = 0;
-    for (const auto& q : out)
-      if (q.run.task == p.run.task && q.run.method == p.run.method && q.source == "measured" &&
-          !so_far.count(q.index) && q.run.steps == p.run.steps && q.total_s > 0) {
-        const double f = wall_share_at(q.run.dir, step, q.total_s);
-        if (std::isfinite(f) && f > 0 && f <= 1) {
-          share += f;
-          ++n;
-        }
-      }
-    p.total_s = n > 0 && wall > 0 ? wall * n / share : wall + p.remaining_s;
-    p.remaining_s = std::max(0.0, p.total_s - wall);
-    p.rate = p.total_s / static_cast<double>(p.run.steps);
+    const auto it = running.find(p.index);
+    if (it == running.end()) continue;
+    p.total_s = it->second.first;
+    p.remaining_s = it->second.second;
   }
   return out;
 }
