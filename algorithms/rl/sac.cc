@@ -411,6 +411,7 @@ void Sac::save(torch::serialize::OutputArchive& archive) const {
 }
 
 void Sac::load(torch::serialize::InputArchive& archive) {
+  drop_phase1();  // passes prepared with the parameters being replaced
   auto sub = [&](const char* key, auto& loadable) {
     torch::serialize::InputArchive a;
     archive.read(key, a);
