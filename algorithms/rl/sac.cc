@@ -225,10 +225,11 @@ void Sac::prepare_update_on(const TransitionBatch& batch) {
 }
 
 // The update of spec §3.4 with hand-written backward passes (nets/mlp_pass.h). Phases, each a
-// set of tasks for the pool: (1) the target's, the critics' and the actor's forward passes (one
-// task, started by prepare_update_on or here; they do not need the rewards); (2) the two critics'
-// backward passes and Adam steps; (3) the actor's backward pass in two row halves (always two,
-// summed in order) || the target critic's soft update.
+// set of tasks for the pool: (1) the target's || the critics' and the actor's forward passes
+// (started by prepare_update_on or here; they do not need the rewards, and time/forward_ms is
+// what is left of them to wait for); (2) the two critics' backward passes and Adam steps; (3)
+// the actor's backward pass in two row halves (always two, summed in order) || the target
+// critic's soft update.
 Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
   c10::NoGradGuard no_grad;
   using Clock = std::chrono::steady_clock;
