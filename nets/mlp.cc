@@ -9,6 +9,7 @@
 #include <torch/nn/init.h>
 
 #include <Eigen/Core>
+#include <immintrin.h>
 #include <algorithm>
 #include <cmath>
 
@@ -21,24 +22,49 @@ namespace {
 // this libtorch build evaluates at::tanh element by element (~2 ns per float, 20x a multiply).
 // Eigen's rational approximation (generic_fast_tanh_float: a couple of ulp) is used instead: an
 // AVX2/FMA loop when the CPU has them (8 floats per instruction), Eigen's SSE packets otherwise.
-__attribute__((target("avx2,fma"))) void tanh_avx2(const float* in, float* out, int64_t n) {
-  for (int64_t i = 0; i < n; ++i) {
-    const float a = in[i];
-    const float x = std::max(std::min(a, 7.99881172180175781f), -7.99881172180175781f);
-    const float x2 = x * x;
-    float p = std::fma(x2, -2.76076847742355e-16f, 2.00018790482477e-13f);
-    p = std::fma(x2, p, -8.60467152213735e-11f);
-    p = std::fma(x2, p, 5.12229709037114e-08f);
-    p = std::fma(x2, p, 1.48572235717979e-05f);
-    p = std::fma(x2, p, 6.37261928875436e-04f);
-    p = std::fma(x2, p, 4.89352455891786e-03f);
-    p = x * p;
-    float q = std::fma(x2, 1.19825839466702e-06f, 1.18534705686654e-04f);
-    q = std::fma(x2, q, 2.26843463243900e-03f);
-    q = std::fma(x2, q, 4.89352518554385e-03f);
-    out[i] = std::fabs(a) < 0.0004f ? x : p / q;
+// The loop is written in intrinsics: GCC leaves the plain loop scalar (with -ftrapping-math it
+// cannot if-convert the division, and std::fma does not inline into a target("fma") function).
+// Each lane computes exactly what the scalar formula does (the same fmas, correctly rounded
+// min/max/div), so the result does not depend on where a float sits in the tensor.
+#define VILD_AVX2 __attribute__((target("avx2,fma")))
+// x2 * acc + c, fused (std::fma's rounding)
+VILD_AVX2 inline __m256 fma_step(__m256 x2, __m256 acc, float c) {
+  return _mm256_fmadd_ps(x2, acc, _mm256_set1_ps(c));
+}
+
+VILD_AVX2 inline __m256 tanh_avx2_lanes(__m256 a) {
+  const __m256 bound = _mm256_set1_ps(7.99881172180175781f);
+  // std::max(std::min(a, bound), -bound), NaN passing through as there
+  const __m256 x = _mm256_max_ps(_mm256_set1_ps(-7.99881172180175781f), _mm256_min_ps(bound, a));
+  const __m256 x2 = _mm256_mul_ps(x, x);
+  __m256 p = fma_step(x2, _mm256_set1_ps(-2.76076847742355e-16f), 2.00018790482477e-13f);
+  p = fma_step(x2, p, -8.60467152213735e-11f);
+  p = fma_step(x2, p, 5.12229709037114e-08f);
+  p = fma_step(x2, p, 1.48572235717979e-05f);
+  p = fma_step(x2, p, 6.37261928875436e-04f);
+  p = fma_step(x2, p, 4.89352455891786e-03f);
+  p = _mm256_mul_ps(x, p);
+  __m256 q = fma_step(x2, _mm256_set1_ps(1.19825839466702e-06f), 1.18534705686654e-04f);
+  q = fma_step(x2, q, 2.26843463243900e-03f);
+  q = fma_step(x2, q, 4.89352518554385e-03f);
+  // |a| < 0.0004: x itself (the ordered compare is false for NaN, which goes through p / q)
+  const __m256 abs_a = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), a);
+  const __m256 small = _mm256_cmp_ps(abs_a, _mm256_set1_ps(0.0004f), _CMP_LT_OQ);
+  return _mm256_blendv_ps(_mm256_div_ps(p, q), x, small);
+}
+
+VILD_AVX2 void tanh_avx2(const float* in, float* out, int64_t n) {
+  int64_t i = 0;
+  for (; i + 8 <= n; i += 8) _mm256_storeu_ps(out + i, tanh_avx2_lanes(_mm256_loadu_ps(in + i)));
+  if (i < n) {  // the tail through the same lanes, zero-padded
+    alignas(32) float buf[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    std::copy(in + i, in + n, buf);
+    _mm256_store_ps(buf, tanh_avx2_lanes(_mm256_load_ps(buf)));
+    std::copy(buf, buf + (n - i), out + i);
   }
 }
+
+#undef VILD_AVX2
 
 bool cpu_has_avx2_fma() {
   static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");

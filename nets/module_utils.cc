@@ -6,6 +6,7 @@
 #include <c10/util/string_utils.h>
 #include <torch/optim/adam.h>
 
+#include <immintrin.h>
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -104,12 +105,46 @@ struct AdamScalars {
     p[i] = p[i] + c.neg_step * m[i] / denom;                  \
   }
 
-__attribute__((target("avx2,fma"),
-               optimize("fp-contract=off", "no-math-errno", "tree-vectorize"))) void
-adam_kernel_avx2(float* __restrict p, const float* __restrict g, float* __restrict m,
-                 float* __restrict v, int64_t n, AdamScalars c) {
-  VILD_ADAM_BODY
+// The AVX2 kernel is the same arithmetic in intrinsics, 8 floats per instruction (GCC leaves the
+// macro's loop scalar: the weight-decay branch and std::fma, which does not inline into a
+// target("fma") function, count as control flow); every operation is the correctly rounded one
+// of the scalar body, so both kernels give the same bits (no contraction of a product and a sum
+// into an fma, as in the scalar body).
+#define VILD_AVX2 __attribute__((target("avx2,fma"), optimize("fp-contract=off")))
+VILD_AVX2 inline void adam_lanes(float* p, const float* g, float* m, float* v, const AdamScalars& c) {
+  const __m256 pi = _mm256_loadu_ps(p);
+  __m256 gi = _mm256_loadu_ps(g);
+  if (c.wd != 0.0f) gi = _mm256_fmadd_ps(pi, _mm256_set1_ps(c.wd), gi);
+  const __m256 mi = _mm256_fmadd_ps(gi, _mm256_set1_ps(c.a1),
+                                    _mm256_mul_ps(_mm256_loadu_ps(m), _mm256_set1_ps(c.b1)));
+  const __m256 vi = _mm256_add_ps(_mm256_mul_ps(_mm256_loadu_ps(v), _mm256_set1_ps(c.b2)),
+                                  _mm256_mul_ps(_mm256_mul_ps(_mm256_set1_ps(c.a2), gi), gi));
+  const __m256 denom = _mm256_add_ps(
+      _mm256_div_ps(_mm256_sqrt_ps(vi), _mm256_set1_ps(c.sqrt_bc2)), _mm256_set1_ps(c.eps));
+  const __m256 step = _mm256_div_ps(_mm256_mul_ps(_mm256_set1_ps(c.neg_step), mi), denom);
+  _mm256_storeu_ps(m, mi);
+  _mm256_storeu_ps(v, vi);
+  _mm256_storeu_ps(p, _mm256_add_ps(pi, step));
 }
+
+VILD_AVX2 void adam_kernel_avx2(float* p, const float* g, float* m, float* v, int64_t n,
+                                AdamScalars c) {
+  int64_t i = 0;
+  for (; i + 8 <= n; i += 8) adam_lanes(p + i, g + i, m + i, v + i, c);
+  if (i < n) {  // the tail through the same lanes, zero-padded
+    float buf[4][8] = {};
+    const int64_t r = n - i;
+    std::copy(p + i, p + n, buf[0]);
+    std::copy(g + i, g + n, buf[1]);
+    std::copy(m + i, m + n, buf[2]);
+    std::copy(v + i, v + n, buf[3]);
+    adam_lanes(buf[0], buf[1], buf[2], buf[3], c);
+    std::copy(buf[0], buf[0] + r, p + i);
+    std::copy(buf[2], buf[2] + r, m + i);
+    std::copy(buf[3], buf[3] + r, v + i);
+  }
+}
+#undef VILD_AVX2
 
 __attribute__((optimize("fp-contract=off", "no-math-errno"))) void adam_kernel_generic(
     float* __restrict p, const float* __restrict g, float* __restrict m, float* __restrict v,

@@ -81,6 +81,13 @@ TEST_F(MlpTest, FastTanhMatchesTanhAndItsGradient) {
   (fast_tanh(a) * at::arange(35).view({7, 5})).sum().backward();
   (at::tanh(b) * at::arange(35).view({7, 5})).sum().backward();
   EXPECT_TRUE(at::allclose(a.grad(), b.grad(), 1e-5, 1e-6));
+  // a float gives the same bits wherever it sits: in a block of 8 lanes or in the padded tail
+  at::Tensor row = at::randn({37}) * 3;
+  row[5] = 0.0003f;  // the small-|x| branch, in a full block
+  const at::Tensor whole = fast_tanh(row);
+  for (int64_t i = 0; i < row.numel(); ++i) {
+    EXPECT_EQ(whole[i].item<float>(), fast_tanh(row.narrow(0, i, 1)).item<float>()) << i;
+  }
   // other dtypes fall back to at::tanh
   at::Tensor d = at::randn({4}, at::kDouble);
   EXPECT_TRUE(at::equal(fast_tanh(d), at::tanh(d)));
