@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # The quick start: VILD against GAIL and BC on mixed-quality demonstrations that it makes itself
-# (no outside data; about 6-7 minutes on 2 cores after the build, see README.md):
+# (no outside data; about 4-6 minutes on 2 cores after the build, see README.md):
 #   1. builds vild if needed (tools/build.sh installs the dependencies first)
 #   2. trains two demonstrator policies at once: an expert (SAC on Pendulum-v0, EXPERT_STEPS) and a
 #      novice (the same SAC stopped after NOVICE_STEPS, before it learned to swing up)
-#   3. collects ten demonstrators, 1000 pairs each, with Gaussian noise u = a + N(0, sigma_k^2):
-#      GOOD_LEVELS from the expert, the noisier BAD_LEVELS from the novice, so most of the data is
-#      bad (the levels are the spec's "levels")
-#   4. trains VILD (IS), GAIL and BC on all ten, seeds 1 and 2, two runs at a time (the experiment
+#   3. collects ten demonstrators with Gaussian noise u = a + N(0, sigma_k^2): GOOD_LEVELS from the
+#      expert (1000 pairs each), the noisier BAD_LEVELS from the novice (3000 pairs each), so 92% of
+#      the data is bad (the levels are the spec's "levels", the files its "demos")
+#   4. trains VILD (IS), GAIL and BC on all ten, seeds 1 to 3, two runs at a time (the experiment
 #      spec tools/experiments/quickstart.json)
 #   5. prints the results table (final score per method with the t-test's bold marks; VILD's
 #      estimated covariance of each demonstrator next to sigma_k^2, with the rank correlation),
@@ -31,8 +31,10 @@ OUT=${OUT:-runs/quickstart}
 JOBS=${JOBS:-2}
 EXPERT_STEPS=${EXPERT_STEPS:-15000}
 NOVICE_STEPS=${NOVICE_STEPS:-3000}
-GOOD_LEVELS=0.01,0.05                     # together: the spec's "levels"
-BAD_LEVELS=0.3,0.4,0.5,0.6,0.7,0.8,0.9,1.0
+GOOD_LEVELS=0.01,0.05                     # together: the spec's "levels" (and its file names)
+BAD_LEVELS=0.30,0.40,0.50,0.60,0.70,0.80,0.90,1.00
+GOOD_PAIRS=1000
+BAD_PAIRS=3000
 SPEC=$ROOT/tools/experiments/quickstart.json
 [ "$INSTALLED" = 1 ] || SPEC=tools/experiments/quickstart.json
 
@@ -69,15 +71,22 @@ novice_pid=$!
 train_policy expert "$EXPERT_STEPS"
 wait "$novice_pid"
 
-echo "== [$(elapsed)] 2/4 demonstrations: 10 demonstrators x 1000 pairs, Gaussian noise std" \
-     "$GOOD_LEVELS (expert) and $BAD_LEVELS (novice) -> $OUT/demos"
-if [ "$(ls "$OUT"/demos/Pendulum-v0_TRAJ-N1000_normal*.h5 2>/dev/null | wc -l)" -eq 10 ]; then
+echo "== [$(elapsed)] 2/4 demonstrations: 10 demonstrators, Gaussian noise std $GOOD_LEVELS (expert," \
+     "$GOOD_PAIRS pairs each) and $BAD_LEVELS (novice, $BAD_PAIRS pairs each) -> $OUT/demos"
+demo_files() {  # the files the spec reads, one per level
+  local lv
+  for lv in ${GOOD_LEVELS//,/ }; do echo "$OUT/demos/Pendulum-v0_TRAJ-N${GOOD_PAIRS}_normal$lv.h5"; done
+  for lv in ${BAD_LEVELS//,/ }; do echo "$OUT/demos/Pendulum-v0_TRAJ-N${BAD_PAIRS}_normal$lv.h5"; done
+}
+missing=0
+for f in $(demo_files); do [ -f "$f" ] || missing=1; done
+if [ "$missing" = 0 ]; then
   echo "   collected earlier"
 else
   rm -rf "$OUT/demos"
-  "$VILD" collect --env Pendulum-v0 --expert "$OUT/expert" --noise normal --levels "$GOOD_LEVELS" --pairs 1000 \
+  "$VILD" collect --env Pendulum-v0 --expert "$OUT/expert" --noise normal --levels "$GOOD_LEVELS" --pairs "$GOOD_PAIRS" \
     --seed 1 --out "$OUT/demos"
-  "$VILD" collect --env Pendulum-v0 --expert "$OUT/novice" --noise normal --levels "$BAD_LEVELS" --pairs 1000 \
+  "$VILD" collect --env Pendulum-v0 --expert "$OUT/novice" --noise normal --levels "$BAD_LEVELS" --pairs "$BAD_PAIRS" \
     --seed 1 --out "$OUT/demos"
 fi
 
@@ -150,6 +159,6 @@ if [ -n "$rho" ]; then
   printf -- "-> VILD's estimated covariances C_k rank the demonstrators with Spearman %.2f against the added\n" "$rho"
   echo "   noise sigma_k^2 (1: the same order; the novice's own mistakes come on top of its noise)"
 fi
-echo "Next, the paper's experiment on the authors' data (TRPO, 5M steps per run, 11-24 min each here):"
+echo "Next, the paper's experiment on the authors' data (TRPO, 5M steps per run, 35-50 min each on a 2-core AMD EPYC):"
 echo "   $VILD experiment run halfcheetah --out runs/halfcheetah --jobs 2 --only normal/vild_is/,normal/gail/"
 echo "   $VILD experiment report runs/halfcheetah    (tools/experiments/: a spec per figure and table)"
