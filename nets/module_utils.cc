@@ -111,7 +111,8 @@ struct AdamScalars {
 // of the scalar body, so both kernels give the same bits (no contraction of a product and a sum
 // into an fma, as in the scalar body).
 #define VILD_AVX2 __attribute__((target("avx2,fma"), optimize("fp-contract=off")))
-VILD_AVX2 inline void adam_lanes(float* p, const float* g, float* m, float* v, const AdamScalars& c) {
+VILD_AVX2 inline void adam_lanes(float* p, const float* g, float* m, float* v,
+                                 const AdamScalars& c) {
   const __m256 pi = _mm256_loadu_ps(p);
   __m256 gi = _mm256_loadu_ps(g);
   if (c.wd != 0.0f) gi = _mm256_fmadd_ps(pi, _mm256_set1_ps(c.wd), gi);
