@@ -97,6 +97,7 @@ std::vector<PlannedRun> estimate_costs(const ExperimentSpec& spec, const std::st
       const double n = sum.is_object() ? sum.value("steps", Json(0.0)).get<double>() : 0;
       if (w > 0 && n > 0) p.rate = w / n;
       done = true;
+      p.finished = true;
       step = static_cast<double>(r.steps);
     } else if (!out_dir.empty() && last_progress(r.dir, &step, &wall, &recent)) {
       if (std::isfinite(recent) && recent > 0) {
@@ -225,9 +226,7 @@ int print_plan_check(const std::vector<ExperimentSpec>& specs, const PlanOptions
   for (const auto& spec : specs) {
     const std::string dir = specs.size() == 1 ? o.out_dir : o.out_dir + "/" + spec.name;
     for (const auto& p : estimate_costs(spec, dir)) {
-      if (!run_selected(p.run.id, o.only) || run_state(p.run.dir) != RunState::kFinished ||
-          p.source != "measured")
-        continue;
+      if (!run_selected(p.run.id, o.only) || !p.finished || p.source != "measured") continue;
       const PlannedRun q = estimate_costs(spec, dir, {p.run.id})[static_cast<size_t>(p.index)];
       rows.push_back({specs.size() > 1 ? spec.name + ":" + p.run.id : p.run.id, q.source, q.total_s,
                       p.total_s});

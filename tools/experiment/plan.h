@@ -20,6 +20,7 @@ struct PlannedRun {
   std::string source;      // "measured", "task x method", "default (<trainer>)"
   double total_s = 0;      // the whole run
   double remaining_s = 0;  // what is left of it in DIR (0 when finished)
+  bool finished = false;   // its summary.json in DIR says so (and it was not hidden)
 };
 
 /// seconds per step of every run: its own measured rate in out_dir (finished: wall_s / steps;
