@@ -135,9 +135,19 @@ void TaskPool::run(const std::vector<std::function<void()>>& fns) {
   } catch (...) {
     first = std::current_exception();
   }
-  for (auto& t : tasks) {
+  try {
+    wait_all(tasks);
+  } catch (...) {
+    if (!first) first = std::current_exception();
+  }
+  if (first) std::rethrow_exception(first);
+}
+
+void TaskPool::wait_all(const Handle* tasks, size_t count) {
+  std::exception_ptr first;
+  for (size_t i = 0; i < count; ++i) {
     try {
-      wait(t);
+      wait(tasks[i]);
     } catch (...) {
       if (!first) first = std::current_exception();
     }

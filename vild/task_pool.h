@@ -44,6 +44,10 @@ class TaskPool {
   /// drops the task if nobody has started it (true: it will never run), else waits for it to
   /// end and returns false (its exception is dropped): for leaving a scope early
   bool cancel(const Handle& task);
+  /// waits for tasks[0..count) in order, each as wait() does, even when one throws; then
+  /// rethrows the first exception (for tasks whose work writes into memory the caller frees next)
+  void wait_all(const Handle* tasks, size_t count);
+  void wait_all(const std::vector<Handle>& tasks) { wait_all(tasks.data(), tasks.size()); }
   /// runs fns[1..] as tasks and fns[0] here, then waits for all (in order); rethrows the first
   /// exception after every task has ended
   void run(const std::vector<std::function<void()>>& fns);

@@ -75,6 +75,32 @@ TEST(TaskPool, ExceptionsReachTheWaiterAfterEveryTaskEnded) {
   }
 }
 
+TEST(TaskPool, WaitAllEndsEveryTaskThenRethrowsTheFirstError) {
+  for (int threads : {1, 2}) {
+    TaskPool pool(threads);
+    std::atomic<int> done{0};
+    std::vector<TaskPool::Handle> tasks;
+    tasks.push_back(pool.submit([&] { ++done; }));
+    tasks.push_back(pool.submit([&] {
+      ++done;
+      throw std::runtime_error("first");
+    }));
+    tasks.push_back(pool.submit([&] {
+      ++done;
+      throw std::logic_error("second");
+    }));
+    tasks.push_back(pool.submit([&] { ++done; }));
+    try {
+      pool.wait_all(tasks);
+      ADD_FAILURE() << "no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_STREQ(e.what(), "first");
+    }
+    EXPECT_EQ(done.load(), 4);
+    pool.wait_all(tasks.data(), 1);  // a task that succeeded waits again without throwing
+  }
+}
+
 TEST(TaskPool, CancelDropsAnUnstartedTaskAndWaitsForAStartedOne) {
   TaskPool inline_pool(1);
   bool ran = false;
