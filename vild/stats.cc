@@ -172,3 +172,80 @@ TTestResult welch_t_test(const std::vector<double>& a, const std::vector<double>
 }
 
 }  // namespace vild
+
+// ---- rank test and curve crossing ----
+namespace vild {
+
+RankTestResult mann_whitney_u_test(const std::vector<double>& a, const std::vector<double>& b) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  RankTestResult out{nan, nan, false};
+  const auto has_nan = [](const std::vector<double>& v) {
+    return std::any_of(v.begin(), v.end(), [](double x) { return std::isnan(x); });
+  };
+  if (a.empty() || b.empty() || has_nan(a) || has_nan(b)) return out;
+  std::vector<double> pooled(a);
+  pooled.insert(pooled.end(), b.begin(), b.end());
+  const std::vector<double> ranks = average_ranks(pooled);  // +inf ties with +inf: equal values
+  const size_t n = a.size(), m = b.size(), total = n + m;
+  double rank_sum = 0;
+  for (size_t i = 0; i < n; ++i) rank_sum += ranks[i];
+  const double nd = static_cast<double>(n), md = static_cast<double>(m);
+  out.u = rank_sum - nd * (nd + 1) / 2;
+  const double centre = nd * md / 2, dist = std::fabs(out.u - centre);
+  if (total <= 60) {
+    // count[j][s]: ways to pick j of the pooled values with doubled rank sum s (mid-ranks are
+    // multiples of 1/2, so doubled ones are integers); long double holds C(60, 30) exactly enough
+    std::vector<int> r2(total);
+    int max_sum = 0;
+    for (size_t i = 0; i < total; ++i) max_sum += r2[i] = static_cast<int>(std::lround(2 * ranks[i]));
+    std::vector<std::vector<long double>> count(n + 1, std::vector<long double>(max_sum + 1, 0));
+    count[0][0] = 1;
+    for (size_t i = 0; i < total; ++i)
+      for (size_t j = std::min(n, i + 1); j >= 1; --j)
+        for (int s = max_sum; s >= r2[i]; --s) count[j][s] += count[j - 1][s - r2[i]];
+    long double all = 0, extreme = 0;
+    for (int s = 0; s <= max_sum; ++s) {
+      if (count[n][s] == 0) continue;
+      const double u = 0.5 * s - nd * (nd + 1) / 2;
+      all += count[n][s];
+      if (std::fabs(u - centre) >= dist - 1e-9) extreme += count[n][s];
+    }
+    out.p = static_cast<double>(extreme / all);
+    out.exact = true;
+    return out;
+  }
+  // normal approximation: var(U) = n m / 12 ((N + 1) - sum(t^3 - t) / (N (N - 1)))
+  std::vector<double> sorted(ranks);
+  std::sort(sorted.begin(), sorted.end());
+  double ties = 0;
+  for (size_t i = 0; i < total;) {
+    size_t j = i;
+    while (j + 1 < total && sorted[j + 1] == sorted[i]) ++j;
+    const double t = static_cast<double>(j - i + 1);
+    ties += t * t * t - t;
+    i = j + 1;
+  }
+  const double nn = static_cast<double>(total);
+  const double var = nd * md / 12 * ((nn + 1) - ties / (nn * (nn - 1)));
+  out.p = var > 0 ? std::erfc(dist / std::sqrt(var) / std::sqrt(2.0)) : 1.0;
+  return out;
+}
+
+double first_x_reaching(const std::vector<double>& x, const std::vector<double>& y, double level,
+                        std::size_t window) {
+  VILD_CHECK(x.size() == y.size(), "first_x_reaching: ", x.size(), " x values but ", y.size(),
+             " y values; give one x per y");
+  VILD_CHECK(window >= 1, "first_x_reaching: window 0; give a window of 1 or more values");
+  std::vector<double> seen;  // the finite y values so far
+  for (size_t i = 0; i < y.size(); ++i) {
+    if (!std::isfinite(y[i])) continue;
+    seen.push_back(y[i]);
+    if (seen.size() < window) continue;
+    double sum = 0;  // summed afresh: no drift from a running sum over long curves
+    for (size_t j = seen.size() - window; j < seen.size(); ++j) sum += seen[j];
+    if (sum / static_cast<double>(window) >= level) return x[i];
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+}  // namespace vild

@@ -2,7 +2,6 @@
 #pragma once
 
 #include <cstddef>
-#include <cstddef>
 #include <vector>
 
 namespace vild {
@@ -44,5 +43,23 @@ struct TTestResult {
 TTestResult student_t_test(const std::vector<double>& a, const std::vector<double>& b);
 /// Welch's two-sample t-test (unequal variances; Welch-Satterthwaite degrees of freedom)
 TTestResult welch_t_test(const std::vector<double>& a, const std::vector<double>& b);
+
+struct RankTestResult {
+  double u = 0;        // pairs (x of a, y of b) with x > y, ties counted 1/2
+  double p = 0;        // two-sided p-value
+  bool exact = false;  // the permutation distribution (else the normal approximation)
+};
+/// Mann-Whitney U (Wilcoxon rank-sum) test of a against b, two-sided. Values may be +-inf (e.g.
+/// "never reached": ranked last, tied with each other); ties get mid-ranks. Exact when the two
+/// samples hold at most 60 values together: the p-value of U under every split of the pooled
+/// values into groups of a's and b's sizes (conditional on the ties, so exact with them too);
+/// else the normal approximation with the tie correction (no continuity correction). NaN fields
+/// when a sample is empty or holds a NaN.
+RankTestResult mann_whitney_u_test(const std::vector<double>& a, const std::vector<double>& b);
+
+/// the first x[i] at which the mean of y over the `window` values ending at i reaches `level`
+/// (window >= 1; non-finite y rows are skipped); +inf when it never does
+double first_x_reaching(const std::vector<double>& x, const std::vector<double>& y, double level,
+                        std::size_t window);
 
 }  // namespace vild

@@ -14,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/tools/test_util.h"
+#include "tools/experiment/learning_speed.h"
 #include "tools/experiment/run_files.h"
 #include "tools/experiment/runner.h"
 #include "tools/experiment/spec.h"
@@ -330,6 +331,21 @@ TEST(ExperimentReport, AuthorsRunsBesideOursWithHandComputedDistance) {
   EXPECT_NEAR(cv.rows[1][cv.col("ref_estimate_mean")], 0.4, 1e-9);
   EXPECT_NE(md.find("| 1 | – | unknown | 1 ± 0 | 0.4 ± 0.14 |"), std::string::npos) << md;
 
+  // learning speed, window 1: their start -500, half-way to 27.5 at -236.25; every run is there at
+  // step 100 (p 1); VILD (w/o IS) has no half-way point (their final 6 is their start)
+  ASSERT_EQ(run_vild("experiment report " + d + " --no-plots --speed-window 1 --out " + d + "/rep1 --reference " +
+                     ref)
+                .exit_code,
+            0);
+  const std::string md1 = read_file(d + "/rep1/results.md");
+  EXPECT_NE(md1.find("| Task T | VILD (IS) | -500 → -236 | s1: 100, s2: 100 | 100 | s1: 100, s2: 100 | 100 | 1 |"),
+            std::string::npos)
+      << md1;
+  EXPECT_EQ(md1.find("| Task T | VILD (w/o IS) | 6.0 →"), std::string::npos) << md1;
+  const auto csv1 = experiment::read_csv(d + "/rep1/results.csv");
+  EXPECT_NEAR(csv1.rows[0][csv1.col("speed_level")], -236.25, 1e-9);
+  EXPECT_TRUE(std::isnan(csv1.rows[1][csv1.col("speed_level")]));
+
   // --no-reference leaves them out; a --reference that is not a directory is an error
   ASSERT_EQ(run_vild("experiment report " + d + " --no-plots --no-reference --out " + d + "/rep2").exit_code, 0);
   EXPECT_EQ(read_file(d + "/rep2/results.md").find("Against the authors"), std::string::npos);
@@ -525,6 +541,38 @@ TEST(ExperimentRunner, OnlySelectsByAnyCommaSeparatedSubstring) {
   EXPECT_TRUE(experiment::run_selected("normal/vild_is/seed3", "normal/vild_is/,normal/gail/seed1"));
   EXPECT_FALSE(experiment::run_selected("normal/gail/seed2", "normal/vild_is/,normal/gail/seed1"));
   EXPECT_FALSE(experiment::run_selected("normal/gail/seed2", ",,"));  // empty parts match nothing
+}
+
+TEST(LearningSpeed, HalfWayStepsAndTheRankTestByHand) {
+  using experiment::Curve;
+  const std::vector<double> steps = {0, 1, 2, 3, 4, 5};
+  // theirs: start (0 + 0) / 2 over their first 2 evaluations = 0; final 100 -> half-way 50
+  const std::vector<Curve> theirs = {{steps, {0, 0, 60, 60, 100, 100}}, {steps, {0, 0, 0, 80, 100, 100}},
+                                     {steps, {0, 0, 100, 100, 100, 100}}};
+  // ours: window means reach 50 at step 5, and never
+  const std::vector<Curve> ours = {{steps, {0, 0, 0, 0, 40, 60}}, {steps, {0, 0, 0, 0, 0, 90}}};
+  const auto s = experiment::learning_speed(ours, theirs, 100.0, 2);
+  EXPECT_DOUBLE_EQ(s.start, 0.0);
+  EXPECT_DOUBLE_EQ(s.level, 50.0);
+  ASSERT_EQ(s.theirs.size(), 3u);
+  // window means: (0,60) 30, (60,60) 60 at 3; (0,80) 40, (80,100) 90 at 4; (0,100) 50 at 2
+  EXPECT_DOUBLE_EQ(s.theirs[0], 3.0);
+  EXPECT_DOUBLE_EQ(s.theirs[1], 4.0);
+  EXPECT_DOUBLE_EQ(s.theirs[2], 2.0);
+  ASSERT_EQ(s.ours.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.ours[0], 5.0);
+  EXPECT_TRUE(std::isinf(s.ours[1]));
+  EXPECT_DOUBLE_EQ(s.theirs_median, 3.0);
+  EXPECT_TRUE(std::isinf(s.ours_median));
+  // ours above all of theirs: U = 6 of 6 pairs; 2 of the C(5,2) = 10 splits are as extreme
+  EXPECT_TRUE(s.exact);
+  EXPECT_NEAR(s.p, 0.2, 1e-12);
+  EXPECT_EQ(experiment::steps_text(1.38e6), "1.38M");
+  EXPECT_EQ(experiment::steps_text(850000), "850k");
+  EXPECT_EQ(experiment::steps_text(s.ours[1]), "never");
+  // no half-way point when their final is not above their start
+  EXPECT_TRUE(std::isnan(experiment::learning_speed(ours, theirs, -1.0, 2).level));
+  EXPECT_TRUE(std::isnan(experiment::learning_speed(ours, {}, 100.0, 2).p));
 }
 
 }  // namespace

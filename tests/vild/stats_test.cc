@@ -76,4 +76,51 @@ TEST(Stats, SpearmanUnchanged) {
   EXPECT_NEAR(vild::spearman({1, 2, 3, 4}, {4, 3, 2, 1}), -1.0, 1e-12);
 }
 
+
+TEST(Stats, MannWhitneyExactMatchesScipyAndBruteForce) {
+  // scipy.stats.mannwhitneyu(a, b, method='exact'): U 9, p 0.9047619
+  auto r = vild::mann_whitney_u_test({1.5, 2.5, 7, 9}, {3, 4, 5, 6, 8});
+  EXPECT_TRUE(r.exact);
+  EXPECT_DOUBLE_EQ(r.u, 9.0);
+  EXPECT_NEAR(r.p, 0.9047619047619049, 1e-12);
+  r = vild::mann_whitney_u_test({0.8, 0.85, 1.36, 2.2, 1.72}, {1.6, 4.06, 2.4, 1.8});  // U 3, p 1/9
+  EXPECT_DOUBLE_EQ(r.u, 3.0);
+  EXPECT_NEAR(r.p, 1.0 / 9.0, 1e-12);
+  // ties and infinities ("never reached"): 39 of the 126 splits as extreme as U = 5 (brute force
+  // over itertools.combinations with scipy.stats.rankdata)
+  const double inf = std::numeric_limits<double>::infinity();
+  r = vild::mann_whitney_u_test({1, 2, 2, inf}, {2, 3, inf, inf, 5});
+  EXPECT_DOUBLE_EQ(r.u, 5.0);
+  EXPECT_NEAR(r.p, 39.0 / 126.0, 1e-12);
+  // the two samples swapped: U' = n m - U, the same two-sided p
+  const auto s = vild::mann_whitney_u_test({2, 3, inf, inf, 5}, {1, 2, 2, inf});
+  EXPECT_DOUBLE_EQ(s.u, 20.0 - 5.0);
+  EXPECT_NEAR(s.p, r.p, 1e-12);
+  EXPECT_TRUE(std::isnan(vild::mann_whitney_u_test({}, {1.0}).p));
+  EXPECT_TRUE(std::isnan(vild::mann_whitney_u_test({std::nan("")}, {1.0}).p));
+}
+
+TEST(Stats, MannWhitneyNormalApproximationMatchesScipy) {
+  // 70 values: scipy's method='asymptotic', use_continuity=False gives U 435, p 0.0502078
+  std::vector<double> a, b;
+  for (int i = 0; i < 40; ++i) a.push_back(i);
+  for (int i = 0; i < 30; ++i) b.push_back(i + 10.5);
+  const auto r = vild::mann_whitney_u_test(a, b);
+  EXPECT_FALSE(r.exact);
+  EXPECT_DOUBLE_EQ(r.u, 435.0);
+  EXPECT_NEAR(r.p, 0.050207753065785406, 1e-9);
+}
+
+TEST(Stats, FirstXReachingUsesTheWindowMean) {
+  const std::vector<double> x = {0, 10, 20, 30, 40, 50};
+  const std::vector<double> y = {0, 5, std::nan(""), 1, 9, 9};
+  EXPECT_DOUBLE_EQ(vild::first_x_reaching(x, y, 5.0, 1), 10.0);
+  // windows of 2 finite values: (0,5) 2.5, (5,1) 3, (1,9) 5 at x 40
+  EXPECT_DOUBLE_EQ(vild::first_x_reaching(x, y, 5.0, 2), 40.0);
+  EXPECT_DOUBLE_EQ(vild::first_x_reaching(x, y, 3.0, 2), 30.0);
+  EXPECT_TRUE(std::isinf(vild::first_x_reaching(x, y, 9.5, 2)));
+  EXPECT_TRUE(std::isinf(vild::first_x_reaching(x, y, 0.0, 7)));  // fewer values than the window
+  EXPECT_THROW(vild::first_x_reaching(x, {1.0}, 0.0, 1), std::exception);
+}
+
 }  // namespace

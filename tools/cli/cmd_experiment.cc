@@ -129,6 +129,10 @@ void add_experiment_command(CLI::App& app) {
   rep->add_option("--plot-script", ro->plot_script, "The plot script (default: tools/plot/report_plots.py)");
   rep->add_option("--significance", ro->significance, "Bold when the t-test's p > this (the paper: 0.01)")
       ->capture_default_str();
+  rep->add_option("--speed-window", ro->speed_window,
+                  "Learning speed against the authors' runs: evaluations averaged per window")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   auto ref = std::make_shared<std::string>();
   auto no_ref = std::make_shared<bool>(false);
   rep->add_option("--reference", *ref,

@@ -31,6 +31,8 @@ std::string num(double x) {  // CSV numbers: full precision, empty for NaN
   return fmt::format("{}", x);  // the shortest text that reads back exactly
 }
 
+std::string speed_num(double x) { return std::isinf(x) ? std::string("inf") : num(x); }
+
 std::string score_text(double x) {  // table cells: integers for large values as the paper's table
   if (!std::isfinite(x)) return "–";
   if (std::fabs(x) >= 100) return fmt::format("{:.0f}", x);
@@ -118,6 +120,7 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
         if (curve.empty()) continue;
         r.scores.push_back(mean_of_last(curve, w));
         r.seeds.push_back(seed);
+        r.curves.emplace_back(csv.column("step"), csv.column("eval_return_mean"));
         const auto ctx = csv.numbered_columns("ctx_return_c");
         if (!ctx.empty()) {
           double best = -std::numeric_limits<double>::infinity();
@@ -153,6 +156,7 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
           r.diff_in_se = combined > 0 ? (r.mean - r.ref_mean) / combined : kNaN;
         }
       }
+      r.speed = learning_speed(r.curves, r.ref_curves, r.ref_mean, o.speed_window);
       rep.results.push_back(std::move(r));
     }
     // the best method of the task, and a two-sample t-test of every other method against it
@@ -261,6 +265,33 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
                         below ? "*below band*" : "");
     }
   }
+  bool any_speed = false;
+  for (const auto& r : rep.results) any_speed = any_speed || (!r.scores.empty() && std::isfinite(r.speed.level));
+  if (any_speed) {
+    md << fmt::format(
+        "\n## Learning speed against the authors' runs\n\nSteps to half-way: the first step at which the mean "
+        "of {} consecutive evaluations reaches half-way from the authors' start (the mean of their first {} "
+        "evaluations, over their runs) to their final score; *never*: not within the run. p: two-sided "
+        "Mann-Whitney U test of our steps against theirs (exact up to 60 runs; runs that never get there rank "
+        "last, tied). A final score below the band with a small p here is a run that learned late.\n\n"
+        "| task | method | start → half-way | ours, per seed | median | authors', per seed | median | p |\n"
+        "|---|---|---|---|---|---|---|---|\n",
+        o.speed_window, o.speed_window);
+    const auto per_seed = [](const std::vector<uint64_t>& seeds, const std::vector<double>& steps) {
+      std::string out;
+      for (size_t i = 0; i < steps.size(); ++i)
+        out += fmt::format("{}s{}: {}", i ? ", " : "", seeds[i], steps_text(steps[i]));
+      return out;
+    };
+    for (const auto& r : rep.results) {
+      if (r.scores.empty() || !std::isfinite(r.speed.level)) continue;
+      md << fmt::format("| {} | {} | {} → {} | {} | {} | {} | {} | {} |\n", r.task_name, r.method_name,
+                        score_text(r.speed.start), score_text(r.speed.level), per_seed(r.seeds, r.speed.ours),
+                        steps_text(r.speed.ours_median), per_seed(r.ref_seeds, r.speed.theirs),
+                        steps_text(r.speed.theirs_median),
+                        std::isfinite(r.speed.p) ? fmt::format("{:.3g}", r.speed.p) : "–");
+    }
+  }
   rep.markdown = md.str();
   return rep;
 }
@@ -277,7 +308,8 @@ int write_report(const ReportOptions& o) {
   // results.csv: one row per task x method
   std::string csv = "task,task_name,method,method_name,seeds_scored,seeds_total,final_mean,final_se,p_vs_best,"
                     "best,bold,best_context_mean,best_context_se,seeds,scores,ref_n,ref_mean,ref_se,diff_in_se,"
-                    "ref_seeds,ref_scores,ref_source\n";
+                    "ref_seeds,ref_scores,ref_source,speed_start,speed_level,steps_to_level,ref_steps_to_level,"
+                    "speed_p\n";
   for (const auto& r : rep.results) {
     std::string seeds, scores, ref_seeds, ref_scores;
     for (size_t i = 0; i < r.scores.size(); ++i) {
@@ -288,12 +320,18 @@ int write_report(const ReportOptions& o) {
       ref_seeds += (i ? ";" : "") + std::to_string(r.ref_seeds[i]);
       ref_scores += (i ? ";" : "") + num(r.ref_scores[i]);
     }
-    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n", csv_field(r.task),
+    std::string steps, ref_steps;  // steps to the half-way level; inf: never
+    for (size_t i = 0; i < r.speed.ours.size(); ++i) steps += (i ? ";" : "") + speed_num(r.speed.ours[i]);
+    for (size_t i = 0; i < r.speed.theirs.size(); ++i)
+      ref_steps += (i ? ";" : "") + speed_num(r.speed.theirs[i]);
+    csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                       csv_field(r.task),
                        csv_field(r.task_name), csv_field(r.method), csv_field(r.method_name), r.scores.size(),
                        r.n_runs, num(r.mean), num(r.se), num(r.p_vs_best), r.best ? 1 : 0, r.bold ? 1 : 0,
                        num(r.best_context_mean), num(r.best_context_se), seeds, scores, r.ref_scores.size(),
                        num(r.ref_mean), num(r.ref_se), num(r.diff_in_se), ref_seeds, ref_scores,
-                       csv_field(r.ref_where));
+                       csv_field(r.ref_where), num(r.speed.start), num(r.speed.level), steps, ref_steps,
+                       num(r.speed.p));
   }
   atomic_write_file(out + "/results.csv", csv);
 

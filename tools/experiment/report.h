@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "tools/experiment/learning_speed.h"
 #include "tools/experiment/spec.h"
 
 namespace vild::experiment {
@@ -27,6 +28,9 @@ struct ReportOptions {
   double significance = 0.01;       // bold when p > this
   // the authors' training curves (tools/experiment/reference.h) set beside each cell; empty: none
   std::string reference_dir;
+  // learning speed against the authors' runs (tools/experiment/learning_speed.h): evaluations
+  // per window
+  std::size_t speed_window = 10;
 };
 
 struct MethodResult {
@@ -34,6 +38,7 @@ struct MethodResult {
   int n_runs = 0;                   // runs in the spec
   std::vector<double> scores;       // per scored seed
   std::vector<uint64_t> seeds;
+  std::vector<Curve> curves;        // per scored seed: step, eval_return_mean
   double mean = 0, se = 0;
   double p_vs_best = 0;             // NaN when untestable
   bool best = false, bold = false;
@@ -48,6 +53,7 @@ struct MethodResult {
   std::vector<std::pair<std::vector<double>, std::vector<double>>> ref_curves;  // step, r_avg
   std::vector<std::vector<double>> ref_final_cov;  // VILD: their final C(k) per run
   double ref_mean = 0, ref_se = 0, diff_in_se = 0;
+  LearningSpeed speed;  // ours against theirs (NaN level without their runs)
 };
 
 struct Report {
