@@ -99,7 +99,10 @@ class Sac final : public RlTrainer {
   /// draws the update's noise and starts phase 1 of update_batch (the target's, the critics'
   /// and the actor's forward passes, none of which needs the rewards) as one task on the update
   /// threads; update_batch(batch, ...) waits for it. With one update thread it runs inside that
-  /// wait, so the results never depend on the threads
+  /// wait, so the results never depend on the threads. An update on another batch drops the
+  /// prepared pass and draws afresh: still deterministic, but the noise it drew is spent, so the
+  /// generator's stream then differs from a run that never prepared (the train loop always
+  /// updates on the batch it prepared)
   void prepare_update_on(const TransitionBatch& batch) override;
   double entropy_coef() const override;
   /// log pi of a squashed action (atanh inversion; see TanhGaussianPolicy::log_prob)
