@@ -273,7 +273,8 @@ Report compute_report(const ExperimentSpec& spec, const std::string& dir, const 
         "of {} consecutive evaluations reaches half-way from the authors' start (the mean of their first {} "
         "evaluations, over their runs) to their final score; *never*: not within the run. p: two-sided "
         "Mann-Whitney U test of our steps against theirs (exact up to 60 runs; runs that never get there rank "
-        "last, tied). A final score below the band with a small p here is a run that learned late.\n\n"
+        "last, tied). A final score below the band beside a small p with our median later than theirs: ours learned "
+        "late; beside a large p: ours learned as fast and ended lower.\n\n"
         "| task | method | start → half-way | ours, per seed | median | authors', per seed | median | p |\n"
         "|---|---|---|---|---|---|---|---|\n",
         o.speed_window, o.speed_window);
