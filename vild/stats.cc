@@ -194,7 +194,8 @@ RankTestResult mann_whitney_u_test(const std::vector<double>& a, const std::vect
   const double centre = nd * md / 2, dist = std::fabs(out.u - centre);
   if (total <= 60) {
     // count[j][s]: ways to pick j of the pooled values with doubled rank sum s (mid-ranks are
-    // multiples of 1/2, so doubled ones are integers); long double holds C(60, 30) exactly enough
+    // multiples of 1/2, so doubled ones are integers); the counts reach C(60, 30) = 1.2e17,
+    // exact in x86's 64-bit-mantissa long double
     std::vector<int> r2(total);
     int max_sum = 0;
     for (size_t i = 0; i < total; ++i) max_sum += r2[i] = static_cast<int>(std::lround(2 * ranks[i]));
