@@ -1,6 +1,7 @@
 #include "vild/greedy_eval.h"
 
 #include <cstring>
+#include <utility>
 
 #include <ATen/ATen.h>
 
@@ -25,11 +26,16 @@ void ActionScaler::apply(float* a, int64_t n) const {
 
 std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
                                         const std::function<at::Tensor(const at::Tensor&)>& act_fn,
-                                        const ActionScaler& scaler, bool reseed) {
+                                        const ActionScaler& scaler, bool reseed,
+                                        EpisodeEnds* ends) {
   const int n = pool.num_envs(), obs_dim = pool.spec().obs_dim, act_dim = pool.spec().act_dim;
   std::vector<uint8_t> active(static_cast<size_t>(n), 1);
   std::vector<double> returns(static_cast<size_t>(n), 0.0);
   std::vector<float> actions(static_cast<size_t>(n) * act_dim);
+  if (ends) {
+    ends->lengths.assign(static_cast<size_t>(n), 0);
+    ends->truncated.assign(static_cast<size_t>(n), 0);
+  }
   const auto* b = &pool.reset(reseed);
   int remaining = n;
   while (remaining > 0) {
@@ -43,6 +49,10 @@ std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
     for (int i = 0; i < n; ++i) {
       if (active[i] && b->done(i)) {
         returns[i] = b->episode_return[i];
+        if (ends) {
+          ends->lengths[static_cast<size_t>(i)] = b->episode_length[i];
+          ends->truncated[static_cast<size_t>(i)] = b->truncated[i] && !b->terminated[i];
+        }
         active[i] = 0;
         --remaining;
       }
@@ -64,11 +74,15 @@ EvalResult evaluate_greedy(const std::string& env_id,
   po.seed = seed;
   envs::EnvPool pool(env_id, po);
   ActionScaler scaler(pool.spec());
-  return summarise_returns(
+  EpisodeEnds ends;
+  EvalResult r = summarise_returns(
       0, run_greedy_episodes(pool,
                              context_dim == 0 ? greedy
                                               : with_context_onehot(greedy, context, context_dim),
-                             scaler, true));
+                             scaler, true, &ends));
+  r.lengths = std::move(ends.lengths);
+  r.truncated = std::move(ends.truncated);
+  return r;
 }
 
 }  // namespace vild

@@ -31,15 +31,24 @@ class ActionScaler {
   int dim_;
 };
 
+/// how each episode of a batch ended, in env order
+struct EpisodeEnds {
+  std::vector<int32_t> lengths;    // steps
+  std::vector<uint8_t> truncated;  // 1: the time limit, 0: the env's own end (termination)
+};
+
 /// one greedy episode per env of `pool`, stepped as a batch: `act` maps observations [N, obs_dim]
 /// to normalised actions [N, act_dim] (float32), `scaler` maps them to the env's bounds; the
-/// pool is reset first (reseeded when `reseed`); returns in env order
+/// pool is reset first (reseeded when `reseed`); returns in env order, and into `ends` (when
+/// given) each episode's length and whether the time limit ended it
 std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
                                         const std::function<at::Tensor(const at::Tensor&)>& act,
-                                        const ActionScaler& scaler, bool reseed);
+                                        const ActionScaler& scaler, bool reseed,
+                                        EpisodeEnds* ends = nullptr);
 
 /// evaluates `episodes` greedy episodes of a policy (normalised actions for [n, obs_dim (+ K)]
-/// observations) on fresh envs seeded seed + i; the returns are recorded in order of env index.
+/// observations) on fresh envs seeded seed + i; the returns (and the episodes' lengths and
+/// time-limit ends, EvalResult::lengths / truncated) are recorded in order of env index.
 /// With context_dim K > 0 (InfoGAIL) the policy acts on [s, one-hot(context)], context in [0, K).
 EvalResult evaluate_greedy(const std::string& env_id,
                            const std::function<at::Tensor(const at::Tensor&)>& greedy,

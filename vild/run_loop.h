@@ -72,6 +72,10 @@ struct EvalResult {
   int64_t step = 0;
   double mean = 0, se = 0, min = 0, max = 0;
   std::vector<double> returns;
+  /// per episode, where the evaluation recorded them (evaluate_greedy): its length in steps and
+  /// whether the time limit ended it (1) rather than the env (0); empty otherwise
+  std::vector<int32_t> lengths;
+  std::vector<uint8_t> truncated;
 };
 
 struct TrainSummary {

@@ -72,7 +72,14 @@ TEST(Train, WritesRunDirectoryFiles) {
   // vild eval reads the run back
   const auto ev = run_vild("eval --checkpoint " + out + " --episodes 4 --json");
   ASSERT_EQ(ev.exit_code, 0) << ev.output;
-  EXPECT_EQ(Json::parse(ev.output).at("training_steps").get<int64_t>(), 3000);
+  const Json j = Json::parse(ev.output);
+  EXPECT_EQ(j.at("training_steps").get<int64_t>(), 3000);
+  // how the four episodes ended: Pendulum's all at its 200-step time limit
+  ASSERT_EQ(j.at("lengths").size(), 4u) << ev.output;
+  EXPECT_EQ(j.at("lengths")[0].get<int>(), 200) << ev.output;
+  EXPECT_EQ(j.at("time_limit_ends").get<int>(), 4) << ev.output;
+  EXPECT_TRUE(j.at("truncated")[3].get<bool>()) << ev.output;
+  EXPECT_DOUBLE_EQ(j.at("mean_length").get<double>(), 200.0) << ev.output;
 }
 
 TEST(Train, ResumeAfterSigkillContinuesExactly) {

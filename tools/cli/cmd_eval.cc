@@ -185,6 +185,12 @@ void add_eval_command(CLI::App& app) {
                        "', not '" + env + "'");
     const auto r = evaluate_greedy(env, greedy_policy(run), o->episodes, o->seed, o->threads,
                                    context, run.context_dim);
+    double mean_length = 0;
+    int time_limit_ends = 0;
+    for (size_t i = 0; i < r.lengths.size(); ++i) {
+      mean_length += r.lengths[i] / static_cast<double>(r.lengths.size());
+      time_limit_ends += r.truncated[i];
+    }
     if (o->json) {
       Json j = Json::object();
       j["env"] = env;
@@ -202,15 +208,25 @@ void add_eval_command(CLI::App& app) {
       j["min_return"] = r.min;
       j["max_return"] = r.max;
       j["returns"] = Json(r.returns);
+      // how the episodes ended: their lengths, and which ones the time limit cut (true) rather
+      // than the env's own end (a fall, a crash, a landing)
+      j["mean_length"] = mean_length;
+      j["time_limit_ends"] = time_limit_ends;
+      j["lengths"] = Json(r.lengths);
+      Json ends = Json::array();
+      for (uint8_t t : r.truncated) ends.push_back(t != 0);
+      j["truncated"] = ends;
       std::cout << dump_json(j) << "\n";
       return;
     }
     const std::string ctx =
         context >= 0 ? fmt::format(" context {} of {}", context, run.context_dim) : "";
-    std::cout << fmt::format("{} {}{} ({} training steps) | {} greedy episodes | return mean {:.2f} "
-                             "(se {:.2f}) min {:.2f} max {:.2f}\n",
-                             env, run.options->algo, ctx, run.steps, o->episodes, r.mean, r.se,
-                             r.min, r.max);
+    std::cout << fmt::format(
+        "{} {}{} ({} training steps) | {} greedy episodes | return mean {:.2f} "
+        "(se {:.2f}) min {:.2f} max {:.2f} | length mean {:.1f}, {} of {} "
+        "ended by the time limit\n",
+        env, run.options->algo, ctx, run.steps, o->episodes, r.mean, r.se, r.min, r.max,
+        mean_length, time_limit_ends, o->episodes);
   });
 }
 
