@@ -11,12 +11,8 @@ namespace {
 
 // Pendulum never ends by itself: every episode is cut by its 200-step time limit
 TEST(GreedyEval, PendulumEpisodesEndAtTheTimeLimit) {
-  const EvalResult r = evaluate_greedy(
-      "Pendulum-v0",
-      [](const at::Tensor& obs) {
-        return at::zeros({obs.size(0), 1});
-      },
-      3, 7, 1);
+  const auto zero_torque = [](const at::Tensor& obs) { return at::zeros({obs.size(0), 1}); };
+  const EvalResult r = evaluate_greedy("Pendulum-v0", zero_torque, 3, 7, 1);
   ASSERT_EQ(r.returns.size(), 3u);
   ASSERT_EQ(r.lengths.size(), 3u);
   ASSERT_EQ(r.truncated.size(), 3u);
