@@ -103,6 +103,10 @@ std::vector<CollectedLevel> collect_demonstrations(const CollectConfig& c, Exper
   VILD_CHECK(!c.levels.empty(), "--levels is empty (e.g. --levels 0.01,0.05,0.1)");
   for (double l : c.levels) VILD_CHECK(l >= 0 && std::isfinite(l), "--levels: bad level ", l);
   VILD_CHECK(c.pairs >= 1, "--pairs must be >= 1, got ", c.pairs);
+  VILD_CHECK(c.state_convention == kStateConventionSt || c.state_convention == kStateConventionSt1,
+             "--state-convention must be ", kStateConventionSt, " or ", kStateConventionSt1,
+             ", got '", c.state_convention, "'");
+  const bool store_next = c.state_convention == kStateConventionSt1;
   VILD_CHECK(!c.out_dir.empty(), "--out is required");
   make_dirs(c.out_dir);
 
@@ -186,7 +190,10 @@ std::vector<CollectedLevel> collect_demonstrations(const CollectConfig& c, Exper
       const auto& b = pool.step(exec.data());
       for (int i = 0; i < n; ++i) {
         Episode& e = cur[i];
-        e.states.insert(e.states.end(), &obs[static_cast<size_t>(i) * od], &obs[static_cast<size_t>(i) * od] + od);
+        // s_t, or s_t+1: the state after the step (an episode's terminal state where it ended)
+        const float* stored = &obs[static_cast<size_t>(i) * od];
+        if (store_next) stored = b.done(i) ? &b.final_obs[static_cast<size_t>(i) * od] : &b.obs[static_cast<size_t>(i) * od];
+        e.states.insert(e.states.end(), stored, stored + od);
         e.actions.insert(e.actions.end(), &u[static_cast<size_t>(i) * ad], &u[static_cast<size_t>(i) * ad] + ad);
         e.rewards.push_back(b.reward[i]);
         ++t[i];
@@ -211,7 +218,7 @@ std::vector<CollectedLevel> collect_demonstrations(const CollectConfig& c, Exper
     prov.noise_level = level;
     prov.seed = static_cast<int64_t>(c.seed);
     prov.expert = expert.describe();
-    prov.state_convention = kStateConventionSt;
+    prov.state_convention = c.state_convention;
     CollectedLevel lv;
     lv.level = level;
     lv.path = c.out_dir + "/" + demo_file_name(c.env_id, c.pairs, c.noise, level);

@@ -5,7 +5,8 @@
 // at least `pairs` rows, and one HDF5 file per level is written in the authors' layout with the
 // provenance attributes. The stored action is the noisy action u, unclipped, in the normalised
 // space [-1, 1]; the env executes clip(u, -1, 1) mapped to its bounds. Stored states are the states
-// at which the actions were taken ("s_t").
+// at which the actions were taken ("s_t"), or (CollectConfig::state_convention "s_t+1") the states
+// they led to, as in the authors' LunarLander files.
 #pragma once
 
 #include <cstdint>
@@ -13,6 +14,8 @@
 #include <memory>
 #include <string>
 #include <vector>
+
+#include "vild/demonstrations.h"
 
 namespace vild {
 
@@ -52,6 +55,10 @@ struct CollectConfig {
   int threads = 1;
   std::string out_dir;
   bool progress = false;
+  /// the state stored beside a_t: "s_t" (the state it was chosen in) or "s_t+1" (the state it
+  /// led to, the last one of an episode its terminal state), which is how the authors' LunarLander
+  /// files pair them (reference_spec section 7.2); written as the file's state_convention
+  std::string state_convention = kStateConventionSt;
 };
 
 struct CollectedLevel {

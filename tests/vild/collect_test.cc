@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "envs/box2d/heuristics.h"
 #include "vild/collect.h"
 #include "vild/demonstrations.h"
 #include "vild/error.h"
@@ -109,6 +110,65 @@ TEST(Collect, SdntnAndGainsRun) {
   const auto sv = collect_demonstrations(s, *heuristic);
   EXPECT_EQ(sv.size(), 2u);
   EXPECT_NE(read_demo_file(sv[0].path).provenance.noise_model.find("SDNTN"), std::string::npos);
+}
+
+// --state-convention s_t+1 pairs a_t with the state it led to, as the authors' LunarLander files
+// do: the same episodes as the s_t file, each state one step later and each episode's last row
+// its terminal state; with unperturbed gains a_t is the heuristic of the previous row's state
+// (reference_spec 7.2's check of the authors' clean file)
+TEST(Collect, NextStateConventionPairsEachActionWithTheStateItLedTo) {
+  CollectConfig c;
+  c.env_id = "LunarLanderContinuous-v2";
+  c.noise = "gains";
+  c.levels = {0.0};
+  c.pairs = 600;
+  c.out_dir = temp_dir("st");
+  auto heuristic = make_heuristic_expert(c.env_id, 1);
+  const DemoFile st = read_demo_file(collect_demonstrations(c, *heuristic)[0].path);
+  CollectConfig n = c;
+  n.state_convention = kStateConventionSt1;
+  n.out_dir = temp_dir("st1");
+  const DemoFile st1 = read_demo_file(collect_demonstrations(n, *heuristic)[0].path);
+  EXPECT_EQ(st.provenance.state_convention, kStateConventionSt);
+  EXPECT_EQ(st1.provenance.state_convention, kStateConventionSt1);
+  ASSERT_EQ(st1.data.rows(), st.data.rows());
+  EXPECT_EQ(st1.data.actions, st.data.actions);
+  EXPECT_EQ(st1.data.masks, st.data.masks);
+  const int od = st.data.obs_dim;
+  int64_t checked = 0, ends = 0;
+  double err_prev = 0, err_same = 0;  // |heuristic(stored state) - a_t|: previous row's, own row's
+  for (int64_t t = 0; t < st.data.rows(); ++t) {
+    const float* s1 = &st1.data.states[static_cast<size_t>(t * od)];
+    const auto at = [&](int64_t row, int j) { return st1.data.actions[static_cast<size_t>(2 * row + j)]; };
+    if (st.data.masks[static_cast<size_t>(t)] != 0.f) {
+      // within an episode: the next row's s_t, from which the heuristic chose a_t+1
+      for (int j = 0; j < od; ++j)
+        ASSERT_EQ(s1[j], st.data.states[static_cast<size_t>((t + 1) * od + j)]) << t;
+      float a[2], own[2];
+      envs::lunar_lander_heuristic(s1, a);
+      err_prev += std::abs(a[0] - at(t + 1, 0)) + std::abs(a[1] - at(t + 1, 1));
+      envs::lunar_lander_heuristic(s1, own);
+      err_same += std::abs(own[0] - at(t, 0)) + std::abs(own[1] - at(t, 1));
+      ++checked;
+    } else {
+      // an episode's end: its terminal state, not the next episode's first state
+      ++ends;
+      if (t + 1 < st.data.rows()) {
+        bool same = true;
+        for (int j = 0; j < od; ++j)
+          same = same && s1[j] == st.data.states[static_cast<size_t>((t + 1) * od + j)];
+        EXPECT_FALSE(same) << t;
+      }
+    }
+  }
+  ASSERT_GT(checked, 500);
+  EXPECT_GE(ends, 2);
+  // level 0's gains drift by at most 0.001 (the OU's floor), so the match is close, not exact;
+  // the authors' clean file: 6e-4 against 0.12 per dimension
+  EXPECT_LT(err_prev / (2.0 * checked), 2e-3);
+  EXPECT_GT(err_same / (2.0 * checked), 0.02);
+  n.state_convention = "s_t+2";
+  EXPECT_THROW(collect_demonstrations(n, *heuristic), Error);
 }
 
 TEST(Collect, BadConfigFailsClearly) {

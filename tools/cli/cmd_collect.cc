@@ -41,6 +41,11 @@ void add_collect_command(CLI::App& app) {
   cmd->add_option("--out", o->c.out_dir, "Output directory")->required();
   cmd->add_option("--num-envs", o->c.num_envs, "Envs in the pool")->check(CLI::PositiveNumber)->capture_default_str();
   cmd->add_option("--threads", o->c.threads, "Pool threads")->check(CLI::PositiveNumber)->capture_default_str();
+  cmd->add_option("--state-convention", o->c.state_convention,
+                  "The state stored with a_t: s_t, or s_t+1 (the state it led to), as the authors' "
+                  "LunarLander files have it")
+      ->check(CLI::IsMember({std::string(kStateConventionSt), std::string(kStateConventionSt1)}))
+      ->capture_default_str();
   cmd->add_flag("--deterministic", o->deterministic, "Greedy expert actions (default: stochastic, as the reference)");
   cmd->add_flag("--json", o->json, "Print one JSON array (one object per level)");
   cmd->callback([o] {
