@@ -192,7 +192,9 @@ std::vector<CollectedLevel> collect_demonstrations(const CollectConfig& c, Exper
         Episode& e = cur[i];
         // s_t, or s_t+1: the state after the step (an episode's terminal state where it ended)
         const float* stored = &obs[static_cast<size_t>(i) * od];
-        if (store_next) stored = b.done(i) ? &b.final_obs[static_cast<size_t>(i) * od] : &b.obs[static_cast<size_t>(i) * od];
+        if (store_next)
+          stored = b.done(i) ? &b.final_obs[static_cast<size_t>(i) * od]
+                             : &b.obs[static_cast<size_t>(i) * od];
         e.states.insert(e.states.end(), stored, stored + od);
         e.actions.insert(e.actions.end(), &u[static_cast<size_t>(i) * ad], &u[static_cast<size_t>(i) * ad] + ad);
         e.rewards.push_back(b.reward[i]);

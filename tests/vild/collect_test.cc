@@ -139,7 +139,9 @@ TEST(Collect, NextStateConventionPairsEachActionWithTheStateItLedTo) {
   double err_prev = 0, err_same = 0;  // |heuristic(stored state) - a_t|: previous row's, own row's
   for (int64_t t = 0; t < st.data.rows(); ++t) {
     const float* s1 = &st1.data.states[static_cast<size_t>(t * od)];
-    const auto at = [&](int64_t row, int j) { return st1.data.actions[static_cast<size_t>(2 * row + j)]; };
+    const auto at = [&](int64_t row, int j) {
+      return st1.data.actions[static_cast<size_t>(2 * row + j)];
+    };
     if (st.data.masks[static_cast<size_t>(t)] != 0.f) {
       // within an episode: the next row's s_t, from which the heuristic chose a_t+1
       for (int j = 0; j < od; ++j)
