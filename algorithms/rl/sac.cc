@@ -247,7 +247,8 @@ Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& reward
     phase1_ = start_phase1(batch);
   }
   const std::unique_ptr<Phase1> ph = std::move(phase1_);
-  pool_->wait_all(ph->tasks, std::size(ph->tasks));  // both end before ph goes (their passes write into it)
+  // both end before ph goes (their passes write into it)
+  pool_->wait_all(ph->tasks, std::size(ph->tasks));
   // mask = 1 - done; the reference's done includes the time limit (spec §10.8)
   const at::Tensor done =
       config_.bootstrap_truncated ? batch.terminated : at::max(batch.terminated, batch.truncated);

@@ -146,11 +146,10 @@ TEST(Collect, NextStateConventionPairsEachActionWithTheStateItLedTo) {
       // within an episode: the next row's s_t, from which the heuristic chose a_t+1
       for (int j = 0; j < od; ++j)
         ASSERT_EQ(s1[j], st.data.states[static_cast<size_t>((t + 1) * od + j)]) << t;
-      float a[2], own[2];
+      float a[2];
       envs::lunar_lander_heuristic(s1, a);
       err_prev += std::abs(a[0] - at(t + 1, 0)) + std::abs(a[1] - at(t + 1, 1));
-      envs::lunar_lander_heuristic(s1, own);
-      err_same += std::abs(own[0] - at(t, 0)) + std::abs(own[1] - at(t, 1));
+      err_same += std::abs(a[0] - at(t, 0)) + std::abs(a[1] - at(t, 1));
       ++checked;
     } else {
       // an episode's end: its terminal state, not the next episode's first state
