@@ -6,5 +6,5 @@ target_include_directories(vild_core PUBLIC $<BUILD_INTERFACE:${VILD_SOURCE_ROOT
 # imported targets only (hdf5:: carries HDF5's include dirs and definitions), so the installed
 # package finds them again with find_dependency (cmake/vildConfig.cmake.in)
 target_link_libraries(vild_core PUBLIC vild_envs ${TORCH_LIBRARIES} fmt::fmt Eigen3::Eigen
-  nlohmann_json::nlohmann_json hdf5::hdf5_cpp hdf5::hdf5 ZLIB::ZLIB)
+  nlohmann_json::nlohmann_json hdf5::hdf5_cpp hdf5::hdf5 ZLIB::ZLIB ${CMAKE_DL_LIBS})  # dlsym: vild/blas_info.cc
 vild_set_warnings(vild_core)

@@ -12,6 +12,7 @@
 
 #include "envs/env_pool.h"
 #include "vild/background_task.h"
+#include "vild/blas_info.h"
 #include "vild/checkpoint_file.h"
 #include "vild/error.h"
 #include "vild/greedy_eval.h"
@@ -422,6 +423,7 @@ struct RunLoop::Impl {
     out["last_eval_return_mean"] = evals.empty() ? NAN : evals.back().mean;
     // episodes ended by an unstable simulation (the env body counts its training envs instead)
     out["unstable_episodes"] = eval_pool->unstable_count();
+    out["blas"] = blas_description();  // the kernels the wall times were taken with
     body.summarise(out, sum);
     // wall seconds per part ("rl_update.cg_s" is a part of "rl_update_s"); "other_s" is the
     // loop thread's time that no part accounts for

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/tools/test_util.h"
+#include "vild/blas_info.h"
 #include "vild/json_io.h"
 
 namespace vild {
@@ -16,6 +17,21 @@ TEST(Cli, EnvsListsPendulumAndHalfCheetah) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("Pendulum-v0"), std::string::npos);
   EXPECT_NE(r.output.find("HalfCheetah-v2"), std::string::npos);
+}
+
+// the kernels behind every wall time: OpenBLAS's own choice, or the one $OPENBLAS_CORETYPE names
+TEST(Cli, VersionNamesTheBlasCore) {
+  const std::string vild = std::string(VILD_BUILD_DIR) + "/vild --version 2>&1";
+  const auto own = test::run_shell("env -u OPENBLAS_CORETYPE " + vild);
+  ASSERT_EQ(own.exit_code, 0) << own.output;
+  EXPECT_EQ(own.output.rfind("vild ", 0), 0u) << own.output;
+  EXPECT_NE(own.output.find("\nBLAS: OpenBLAS 0."), std::string::npos) << own.output;
+  EXPECT_NE(own.output.find(" (its own choice)"), std::string::npos) << own.output;
+  const auto haswell = test::run_shell("OPENBLAS_CORETYPE=Haswell " + vild);
+  ASSERT_EQ(haswell.exit_code, 0) << haswell.output;
+  EXPECT_NE(haswell.output.find("core Haswell (OPENBLAS_CORETYPE=Haswell)"), std::string::npos)
+      << haswell.output;
+  EXPECT_EQ(openblas_core_name().empty(), false);  // this test binary links the same OpenBLAS
 }
 
 TEST(Cli, EnvsJsonHasSpecs) {

@@ -43,6 +43,8 @@ TEST(Train, WritesRunDirectoryFiles) {
   const Json s = read_json_file(rd.summary_json());
   for (const char* k : {"final_score", "steps", "wall_s", "config"}) EXPECT_TRUE(s.contains(k)) << k;
   EXPECT_EQ(s.at("steps").get<int64_t>(), 3000);
+  // the kernels the wall times were taken with (vild/blas_info.h)
+  EXPECT_EQ(s.at("blas").get<std::string>().rfind("OpenBLAS 0.", 0), 0u) << s.dump();
   // where the time went: every part of a SAC run, non-negative, the parts within the wall time
   // (one pool thread: the evaluation runs in place, on the loop's thread)
   const Json& t = s.at("time");

@@ -10,6 +10,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "vild/blas_info.h"
 #include "vild/error.h"
 
 namespace vild::bench {
@@ -102,7 +103,7 @@ std::string ratio_text(double peer, double ours) {
 
 void BenchReport::print(std::ostream& os) const {
   const bool peer = !peer_1_.empty() || !peer_2_.empty();
-  os << title_ << "\n  CPU: " << cpu_description() << "\n";
+  os << title_ << "\n  CPU: " << cpu_description() << "\n  BLAS: " << blas_description() << "\n";
   if (peer)
     os << "  authors' code: " << options_.peer_file
        << (peer_machine_.empty() ? "" : " (" + peer_machine_ + ")")
@@ -131,6 +132,7 @@ std::string BenchReport::json() const {
   nlohmann::ordered_json j;
   j["tool"] = title_;
   j["cpu"] = cpu_description();
+  j["blas"] = blas_description();
   j["threads"] = options_.threads;
   if (!options_.peer_file.empty()) j["peer_file"] = options_.peer_file;
   auto num = [](double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nullptr; };

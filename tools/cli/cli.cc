@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "envs/registry.h"
+#include "vild/blas_info.h"
 #include "vild/error.h"
 #include "vild/malloc_tuning.h"
 #include "vild/seeding.h"
@@ -41,7 +42,7 @@ int run(int argc, char** argv) {
   CLI::App app{"vild: imitation learning from demonstrations of mixed, unknown quality (VILD, "
                "ICML 2020) in C++/LibTorch"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "vild " + version());
+  app.set_version_flag("--version", "vild " + version() + "\nBLAS: " + blas_description());
   add_envs_command(app);
   add_rollout_command(app);
   add_data_command(app);
