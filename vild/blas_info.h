@@ -3,8 +3,8 @@
 // libtorch's matrix products in the autograd graphs (VILD's q_psi, omega and reward steps, the
 // nets' forward passes) go to the system BLAS, Debian's OpenBLAS 0.3.21, which picks its kernels
 // for the CPU when it loads, unless $OPENBLAS_CORETYPE names them. The choice moves wall times by
-// up to 1.8x per matrix product on one CPU (docs/vild.md, "The BLAS kernels"), so benchmarks, `vild --version`
-// and every run's summary.json name it.
+// up to 1.8x per matrix product on one CPU (docs/vild.md, "The BLAS kernels"), so benchmarks,
+// `vild --version` and every run's summary.json name it.
 #pragma once
 
 #include <string>
