@@ -50,6 +50,7 @@ int run(int argc, char** argv) {
   add_bench_command(app);
   add_train_command(app);
   add_eval_command(app);
+  add_reward_command(app);
   add_collect_command(app);
   add_export_command(app);
   add_experiment_command(app);

@@ -24,6 +24,7 @@ void add_check_env_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_train_command(CLI::App& app);
 void add_eval_command(CLI::App& app);
+void add_reward_command(CLI::App& app);
 void add_collect_command(CLI::App& app);
 void add_export_command(CLI::App& app);
 void add_experiment_command(CLI::App& app);

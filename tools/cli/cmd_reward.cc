@@ -1,0 +1,147 @@
+// `vild reward`: score demonstrations with a run's learned reward, per demonstrator
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <torch/serialize.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+#include "algorithms/il/factory.h"
+#include "envs/registry.h"
+#include "tools/cli/cli.h"
+#include "tools/cli/train_options.h"
+#include "vild/checkpoint_file.h"
+#include "vild/demo_scoring.h"
+#include "vild/demonstrations.h"
+#include "vild/error.h"
+#include "vild/json_io.h"
+#include "vild/seeding.h"
+
+namespace vild::cli {
+
+namespace {
+
+Json number_or_null(double v) { return std::isfinite(v) ? Json(v) : Json(nullptr); }
+
+std::string fixed_or_dash(double v, int digits) {
+  return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : std::string("-");
+}
+
+}  // namespace
+
+void add_reward_command(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "reward",
+      "Score demonstrations with a run's learned reward: its mean per demonstrator and "
+      "how it ranks them against their true returns");
+  struct Opts {
+    std::string checkpoint;
+    std::vector<std::string> demos;
+    bool json = false;
+  };
+  auto o = std::make_shared<Opts>();
+  cmd->add_option("--checkpoint", o->checkpoint,
+                  "A `vild train --method ...` run directory or its checkpoints/latest.pt")
+      ->required();
+  cmd->add_option("--demos", o->demos,
+                  "Files, directories or glob patterns to score (default: the run's own "
+                  "demonstrations); the run's own are still read to rebuild its learner");
+  cmd->add_flag("--json", o->json, "Print one JSON object");
+  cmd->callback([o] {
+    set_torch_threads(1);
+    auto run = load_run(o->checkpoint);
+    const TrainOptions& opt = *run.options;
+    if (!run.trainer || opt.method == "rl")
+      throw UsageError("--checkpoint '" + o->checkpoint + "': a run of method '" + opt.method +
+                       "' has no learned reward; expected a `vild train --method <imitation "
+                       "method>` run (" +
+                       fmt::format("{}", fmt::join(algo::il_methods(), ", ")) + ")");
+    if (opt.method == "infogail")
+      throw UsageError("--checkpoint '" + o->checkpoint +
+                       "': InfoGAIL's reward depends on the "
+                       "latent context of each episode, which demonstrations do not have; score "
+                       "a run of another method");
+    const auto& spec = envs::env_spec(opt.loop.env_id);
+    DemoLoadOptions dl;
+    dl.one_id_per_episode = opt.demo_per_episode;
+    Demonstrations own;
+    try {
+      own = Demonstrations::load(opt.demos, spec, dl);
+    } catch (const Error& e) {
+      throw Error(std::string("the run's demonstrations (config.toml's demos) could not be read, "
+                              "and the learner is rebuilt from them: ") +
+                  e.what() +
+                  "; put them back where the run read them, or edit the demos line of its "
+                  "config.toml to where they are now");
+    }
+    algo::IlContext ctx;
+    ctx.demos = &own;
+    ctx.spec = &spec;
+    ctx.algo = opt.algo;
+    ctx.trainer = run.trainer.get();
+    ctx.max_steps = opt.loop.steps;
+    ctx.seed = derive_seed(opt.loop.seed, "imitation");
+    auto learner = algo::make_reward_learner(opt.method, opt.il, ctx);
+    torch::serialize::InputArchive ar, la;
+    load_checkpoint_file(ar, run.checkpoint);
+    ar.read("learner", la);
+    learner->load(la);
+    Demonstrations scored;
+    if (!o->demos.empty()) {
+      DemoLoadOptions sl;
+      sl.one_id_per_episode = opt.demo_per_episode;
+      scored = Demonstrations::load(o->demos, spec, sl);
+    }
+    const Demonstrations& data = o->demos.empty() ? own : scored;
+    const DemoScoring s = score_demonstrators(learner->reward_function(), data);
+    if (o->json) {
+      Json j = Json::object();
+      j["method"] = opt.method;
+      j["algo"] = opt.algo;
+      j["env"] = opt.loop.env_id;
+      j["checkpoint"] = run.checkpoint;
+      j["training_steps"] = run.steps;
+      j["own_demonstrations"] = o->demos.empty();
+      Json list = Json::array();
+      for (const auto& d : s.demonstrators) {
+        Json e = Json::object();
+        e["k"] = d.k;
+        e["file"] = d.path;
+        e["noise_model"] = d.noise_model;
+        e["noise_level"] = number_or_null(d.noise_level);
+        e["rows"] = d.rows;
+        e["episodes"] = d.episodes;
+        e["mean_return"] = number_or_null(d.mean_return);
+        e["reward_mean"] = number_or_null(d.reward_mean);
+        e["reward_sd"] = number_or_null(d.reward_sd);
+        list.push_back(e);
+      }
+      j["demonstrators"] = list;
+      j["spearman_return"] = number_or_null(s.spearman_return);
+      j["spearman_noise"] = number_or_null(s.spearman_noise);
+      std::cout << dump_json(j) << "\n";
+      return;
+    }
+    std::cout << fmt::format(
+        "{} + {} {} ({} training steps): the learned reward on {} "
+        "demonstrators ({})\n",
+        opt.method, opt.algo, opt.loop.env_id, run.steps, s.demonstrators.size(),
+        o->demos.empty() ? "the run's own" : "from --demos");
+    std::cout << fmt::format("{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n", "k", "file",
+                             "level", "rows", "return", "reward mean", "reward sd");
+    for (const auto& d : s.demonstrators)
+      std::cout << fmt::format("{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n", d.k,
+                               std::filesystem::path(d.path).filename().string(),
+                               fixed_or_dash(d.noise_level, 2), d.rows,
+                               fixed_or_dash(d.mean_return, 1), fixed_or_dash(d.reward_mean, 4),
+                               fixed_or_dash(d.reward_sd, 4));
+    std::cout << fmt::format(
+        "Spearman(reward mean, return) {} | Spearman(reward mean, -noise "
+        "level) {}\n",
+        fixed_or_dash(s.spearman_return, 3), fixed_or_dash(s.spearman_noise, 3));
+  });
+}
+
+}  // namespace vild::cli
