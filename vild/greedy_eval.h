@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "envs/env.h"
+#include "vild/demonstrations.h"
 #include "vild/run_loop.h"
 
 namespace vild::envs {
@@ -37,14 +38,29 @@ struct EpisodeEnds {
   std::vector<uint8_t> truncated;  // 1: the time limit, 0: the env's own end (termination)
 };
 
+/// what run_greedy_episodes saw, per env, for each step of its episode (row-major): the
+/// observation the policy acted on, its normalised action and the env's reward
+struct GreedyRecord {
+  std::vector<std::vector<float>> obs, act, reward;
+};
+
 /// one greedy episode per env of `pool`, stepped as a batch: `act` maps observations [N, obs_dim]
 /// to normalised actions [N, act_dim] (float32), `scaler` maps them to the env's bounds; the
 /// pool is reset first (reseeded when `reseed`); returns in env order, and into `ends` (when
-/// given) each episode's length and whether the time limit ended it
+/// given) each episode's length and whether the time limit ended it, and into `record` (when
+/// given) its steps
 std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
                                         const std::function<at::Tensor(const at::Tensor&)>& act,
                                         const ActionScaler& scaler, bool reseed,
-                                        EpisodeEnds* ends = nullptr);
+                                        EpisodeEnds* ends = nullptr,
+                                        GreedyRecord* record = nullptr);
+
+/// `episodes` greedy episodes on fresh envs seeded seed + i (as evaluate_greedy), recorded as
+/// demonstration data: the observations, the policy's normalised actions, the env's rewards,
+/// masks 0 at each episode's last step; episodes in order of env index
+DemoData record_greedy_episodes(const std::string& env_id,
+                                const std::function<at::Tensor(const at::Tensor&)>& greedy,
+                                int episodes, uint64_t seed, int threads);
 
 /// evaluates `episodes` greedy episodes of a policy (normalised actions for [n, obs_dim (+ K)]
 /// observations) on fresh envs seeded seed + i; the returns (and the episodes' lengths and

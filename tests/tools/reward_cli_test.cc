@@ -50,7 +50,7 @@ class RewardCli : public ::testing::TestWithParam<std::string> {
 TEST_P(RewardCli, ScoresEveryDemonstratorOfTheRun) {
   const std::string method = GetParam();
   const std::string out = train(method);
-  const auto r = run_vild("reward --checkpoint " + out + " --json");
+  const auto r = run_vild("reward --checkpoint " + out + " --json --episodes 3 --seed 4");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const Json j = parse_json(r.output, "vild reward --json");
   EXPECT_EQ(j.at("method").get<std::string>(), method);
@@ -67,12 +67,21 @@ TEST_P(RewardCli, ScoresEveryDemonstratorOfTheRun) {
     EXPECT_GT(e.at("noise_level").get<double>(), previous_level);  // in level order
     previous_level = e.at("noise_level").get<double>();
   }
+  // the policy's own greedy episodes: the same episodes as `vild eval` (same seed), 200 rows each
+  const Json& agent = j.at("agent");
+  EXPECT_EQ(agent.at("episodes").get<int64_t>(), 3);
+  EXPECT_EQ(agent.at("rows").get<int64_t>(), 600);
+  EXPECT_TRUE(std::isfinite(agent.at("reward_mean").get<double>())) << agent.dump();
+  const auto ev = run_vild("eval --checkpoint " + out + " --episodes 3 --seed 4 --json");
+  ASSERT_EQ(ev.exit_code, 0) << ev.output;
+  EXPECT_NEAR(agent.at("mean_return").get<double>(),
+              parse_json(ev.output, "vild eval --json").at("mean_return").get<double>(), 1e-3);
   const double rho = j.at("spearman_return").get<double>();
   EXPECT_GE(rho, -1.0);
   EXPECT_LE(rho, 1.0);
   // one file given with --demos is scored by the same reward: the same mean as in the full set
   const std::string one = kData + "/Pendulum-v0_TRAJ-N1000_normal0.40.h5";
-  const auto r1 = run_vild("reward --checkpoint " + out + " --json --demos " + one);
+  const auto r1 = run_vild("reward --checkpoint " + out + " --json --episodes 0 --demos " + one);
   ASSERT_EQ(r1.exit_code, 0) << r1.output;
   const Json j1 = parse_json(r1.output, "vild reward --json --demos");
   EXPECT_FALSE(j1.at("own_demonstrations").get<bool>());
@@ -80,14 +89,16 @@ TEST_P(RewardCli, ScoresEveryDemonstratorOfTheRun) {
   EXPECT_NEAR(j1.at("demonstrators")[0].at("reward_mean").get<double>(),
               d[4].at("reward_mean").get<double>(), 1e-9);
   EXPECT_TRUE(j1.at("spearman_return").is_null());
+  EXPECT_FALSE(j1.contains("agent"));
   // the table names every file and the rank correlations
-  const auto text = run_vild("reward --checkpoint " + out);
+  const auto text = run_vild("reward --checkpoint " + out + " --episodes 1");
   ASSERT_EQ(text.exit_code, 0) << text.output;
   EXPECT_NE(text.output.find("normal0.90.h5"), std::string::npos) << text.output;
   EXPECT_NE(text.output.find("Spearman(reward mean, return)"), std::string::npos) << text.output;
+  EXPECT_NE(text.output.find("the policy (greedy episodes: 1)"), std::string::npos) << text.output;
   // the reward is the checkpoint's: the same seed stopped after half the steps scores otherwise
   const std::string half = train(method, 1000);
-  const auto rh = run_vild("reward --checkpoint " + half + " --json");
+  const auto rh = run_vild("reward --checkpoint " + half + " --json --episodes 0");
   ASSERT_EQ(rh.exit_code, 0) << rh.output;
   const Json jh = parse_json(rh.output, "vild reward --json (1000 steps)");
   EXPECT_EQ(jh.at("training_steps").get<int64_t>(), 1000);

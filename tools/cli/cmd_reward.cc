@@ -16,6 +16,7 @@
 #include "vild/demo_scoring.h"
 #include "vild/demonstrations.h"
 #include "vild/error.h"
+#include "vild/greedy_eval.h"
 #include "vild/json_io.h"
 #include "vild/seeding.h"
 
@@ -39,6 +40,8 @@ void add_reward_command(CLI::App& app) {
   struct Opts {
     std::string checkpoint;
     std::vector<std::string> demos;
+    int episodes = 10;
+    uint64_t seed = 0;
     bool json = false;
   };
   auto o = std::make_shared<Opts>();
@@ -48,6 +51,12 @@ void add_reward_command(CLI::App& app) {
   cmd->add_option("--demos", o->demos,
                   "Files, directories or glob patterns to score (default: the run's own "
                   "demonstrations); the run's own are still read to rebuild its learner");
+  cmd->add_option("--episodes", o->episodes,
+                  "Greedy episodes of the run's policy scored beside the demonstrators (0: none)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--seed", o->seed, "Seed of those episodes; env i is seeded with seed + i")
+      ->capture_default_str();
   cmd->add_flag("--json", o->json, "Print one JSON object");
   cmd->callback([o] {
     set_torch_threads(1);
@@ -96,6 +105,17 @@ void add_reward_command(CLI::App& app) {
     }
     const Demonstrations& data = o->demos.empty() ? own : scored;
     const DemoScoring s = score_demonstrators(learner->reward_function(), data);
+    // the policy's own greedy episodes under the same reward: where the agent stands among them
+    DemonstratorScore agent;
+    if (o->episodes > 0) {
+      DemoFile f;
+      f.path = fmt::format("agent: {} greedy episodes, seed {}", o->episodes, o->seed);
+      f.data = record_greedy_episodes(opt.loop.env_id, greedy_policy(run), o->episodes, o->seed, 1);
+      DemoLoadOptions al;
+      al.check_env_id = false;
+      const Demonstrations rows = Demonstrations::from_files({f}, al);
+      agent = score_demonstrators(learner->reward_function(), rows).demonstrators.at(0);
+    }
     if (o->json) {
       Json j = Json::object();
       j["method"] = opt.method;
@@ -119,6 +139,16 @@ void add_reward_command(CLI::App& app) {
         list.push_back(e);
       }
       j["demonstrators"] = list;
+      if (o->episodes > 0) {
+        Json a = Json::object();
+        a["episodes"] = agent.episodes;
+        a["seed"] = o->seed;
+        a["rows"] = agent.rows;
+        a["mean_return"] = number_or_null(agent.mean_return);
+        a["reward_mean"] = number_or_null(agent.reward_mean);
+        a["reward_sd"] = number_or_null(agent.reward_sd);
+        j["agent"] = a;
+      }
       j["spearman_return"] = number_or_null(s.spearman_return);
       j["spearman_noise"] = number_or_null(s.spearman_noise);
       std::cout << dump_json(j) << "\n";
@@ -137,6 +167,12 @@ void add_reward_command(CLI::App& app) {
                                fixed_or_dash(d.noise_level, 2), d.rows,
                                fixed_or_dash(d.mean_return, 1), fixed_or_dash(d.reward_mean, 4),
                                fixed_or_dash(d.reward_sd, 4));
+    if (o->episodes > 0)
+      std::cout << fmt::format("{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n", "-",
+                               fmt::format("the policy (greedy episodes: {})", o->episodes), "-",
+                               agent.rows, fixed_or_dash(agent.mean_return, 1),
+                               fixed_or_dash(agent.reward_mean, 4),
+                               fixed_or_dash(agent.reward_sd, 4));
     std::cout << fmt::format(
         "Spearman(reward mean, return) {} | Spearman(reward mean, -noise "
         "level) {}\n",
