@@ -35,8 +35,8 @@ std::string fixed_or_dash(double v, int digits) {
 void add_reward_command(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "reward",
-      "Score demonstrations with a run's learned reward: its mean per demonstrator and "
-      "how it ranks them against their true returns");
+      "Score demonstrations with a run's learned reward: its mean per demonstrator, how it "
+      "ranks them against their true returns, and the run's own greedy episodes beside them");
   struct Opts {
     std::string checkpoint;
     std::vector<std::string> demos;
