@@ -13,7 +13,8 @@ void add_options(CLI::App& cmd, UidConfig& c) {
   cmd.add_option("--uid.alpha", c.alpha, "UID class prior alpha of the PU risk (paper 0.7)")
       ->capture_default_str();
   cmd.add_option("--uid.non-negative", c.non_negative,
-                 "UID non-negative PU correction (the authors' --nn; their default run omits it)")
+                 "UID non-negative PU correction (Kiryo et al. 2017; the authors' --nn, which their "
+                 "runs omit; on HalfCheetah it fails, docs/baselines.md)")
       ->capture_default_str();
   cmd.add_option("--uid.reward-clip", c.reward_clip,
                  "UID discriminator output clip (0: raw logits as GAIL)")

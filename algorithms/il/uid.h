@@ -24,7 +24,10 @@ namespace vild::algo {
 
 struct UidConfig {
   double alpha = 0.7;         // the class prior of the PU risk (the authors' code: 0.7)
-  bool non_negative = true;   // the non-negative correction (the authors' code: --nn, off unless given)
+  // the non-negative correction (the authors' --nn, which their runs do not pass). Off by default
+  // since 2026-12-22: on HalfCheetah it keeps UID's reward flat over the noisy demonstrators
+  // and the agent with them (6 runs, all below 0; without it 2938 on seed 1; docs/baselines.md)
+  bool non_negative = false;
   double reward_clip = 0.0;   // raw logits as GAIL (the authors' clip_discriminator 0)
 };
 

@@ -87,6 +87,8 @@ TEST_P(NoisyMethodsCli, RunsUnderTrpoPpoAndSac) {
     }
     if (m == "uid") {
       EXPECT_EQ(s.at("uid").at("alpha").get<double>(), 0.7);
+      // the authors' runs: no non-negative correction unless --uid.non-negative true
+      EXPECT_FALSE(s.at("uid").at("non_negative").get<bool>());
     }
   }
 }
