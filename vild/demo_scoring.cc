@@ -53,31 +53,22 @@ DemoScoring score_demonstrators(RewardFunction& reward, const Demonstrations& de
   const double nan = std::numeric_limits<double>::quiet_NaN();
   DemoScoring s;
   std::vector<double> means, returns, neg_noise;
-  for (int64_t k = 0; k < demos.num_demonstrators(); ++k) {
-    const Demonstrator& d = demos.demonstrator(k);
+  for (DemoInfo& info : summarize(demos)) {
+    const Demonstrator& d = demos.demonstrator(info.k);
     DemonstratorScore e;
-    e.k = k;
-    e.path = d.path;
-    e.noise_model = d.provenance.noise_model;
-    e.noise_level = d.provenance.noise_level;
-    e.rows = d.rows();
-    e.episodes = d.episodes;
-    double env_sum = 0, sum = 0;
-    for (int64_t i = d.row_begin; i < d.row_end; ++i) {
-      env_sum += demos.rewards()[static_cast<size_t>(i)];
-      sum += r[static_cast<size_t>(i)];
-    }
-    e.mean_return = d.episodes > 0 && std::isfinite(env_sum) ? env_sum / d.episodes : nan;
-    e.reward_mean = e.rows > 0 ? sum / e.rows : nan;
+    double sum = 0;
+    for (int64_t i = d.row_begin; i < d.row_end; ++i) sum += r[static_cast<size_t>(i)];
+    e.reward_mean = d.rows() > 0 ? sum / d.rows() : nan;
     double ss = 0;
     for (int64_t i = d.row_begin; i < d.row_end; ++i) {
       const double dv = r[static_cast<size_t>(i)] - e.reward_mean;
       ss += dv * dv;
     }
-    e.reward_sd = e.rows > 0 ? std::sqrt(ss / e.rows) : nan;
+    e.reward_sd = d.rows() > 0 ? std::sqrt(ss / d.rows()) : nan;
     means.push_back(e.reward_mean);
-    returns.push_back(e.mean_return);
-    neg_noise.push_back(-e.noise_level);
+    returns.push_back(info.mean_return);
+    neg_noise.push_back(-info.noise_level);
+    e.info = std::move(info);
     s.demonstrators.push_back(std::move(e));
   }
   s.spearman_return = spearman(means, returns);

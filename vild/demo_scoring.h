@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "vild/demo_summary.h"
+
 namespace vild {
 
 class Demonstrations;
@@ -19,13 +21,7 @@ class RewardFunction;
 
 /// one demonstrator k under a learned reward
 struct DemonstratorScore {
-  int64_t k = 0;
-  std::string path;         // source file
-  std::string noise_model;  // of the file's provenance ("" when unknown)
-  double noise_level = 0;   // NaN when unknown
-  int64_t rows = 0;
-  int64_t episodes = 0;
-  double mean_return = 0;  // sum of the file's env rewards over its episodes; NaN when not finite
+  DemoInfo info;           // the demonstrator as `vild data info` describes it (mean_return, ...)
   double reward_mean = 0;  // the learned reward over the demonstrator's rows
   double reward_sd = 0;    // population standard deviation over the rows
 };

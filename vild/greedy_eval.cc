@@ -77,15 +77,24 @@ std::vector<double> run_greedy_episodes(envs::EnvPool& pool,
   return returns;
 }
 
-DemoData record_greedy_episodes(const std::string& env_id,
-                                const std::function<at::Tensor(const at::Tensor&)>& greedy,
-                                int episodes, uint64_t seed, int threads) {
-  VILD_CHECK(episodes > 0, "record_greedy_episodes: episodes must be > 0, got ", episodes);
+namespace {
+
+// one env per episode, env i seeded with seed + i
+envs::EnvPoolOptions fresh_envs(int episodes, uint64_t seed, int threads) {
   envs::EnvPoolOptions po;
   po.num_envs = episodes;
   po.num_threads = threads;
   po.seed = seed;
-  envs::EnvPool pool(env_id, po);
+  return po;
+}
+
+}  // namespace
+
+DemoData record_greedy_episodes(const std::string& env_id,
+                                const std::function<at::Tensor(const at::Tensor&)>& greedy,
+                                int episodes, uint64_t seed, int threads) {
+  VILD_CHECK(episodes > 0, "record_greedy_episodes: episodes must be > 0, got ", episodes);
+  envs::EnvPool pool(env_id, fresh_envs(episodes, seed, threads));
   ActionScaler scaler(pool.spec());
   GreedyRecord rec;
   run_greedy_episodes(pool, greedy, scaler, true, nullptr, &rec);
@@ -109,11 +118,7 @@ EvalResult evaluate_greedy(const std::string& env_id,
   VILD_CHECK(context_dim >= 0 && (context_dim == 0 || (context >= 0 && context < context_dim)),
              "evaluate_greedy: context ", context, " with context_dim ", context_dim,
              ", expected 0 <= context < context_dim (or context_dim 0 for a plain policy)");
-  envs::EnvPoolOptions po;
-  po.num_envs = episodes;
-  po.num_threads = threads;
-  po.seed = seed;
-  envs::EnvPool pool(env_id, po);
+  envs::EnvPool pool(env_id, fresh_envs(episodes, seed, threads));
   ActionScaler scaler(pool.spec());
   EpisodeEnds ends;
   EvalResult r = summarise_returns(

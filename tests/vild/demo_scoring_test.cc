@@ -73,15 +73,15 @@ TEST(DemoScoring, MeansSpreadsAndReturnsPerDemonstrator) {
   const int64_t rows[] = {4, 3, 2}, episodes[] = {2, 1, 2};
   for (int k = 0; k < 3; ++k) {
     const auto& d = s.demonstrators[static_cast<size_t>(k)];
-    EXPECT_EQ(d.k, k);
-    EXPECT_EQ(d.rows, rows[k]);
-    EXPECT_EQ(d.episodes, episodes[k]);
+    EXPECT_EQ(d.info.k, k);
+    EXPECT_EQ(d.info.rows, rows[k]);
+    EXPECT_EQ(d.info.episodes, episodes[k]);
     EXPECT_NEAR(d.reward_mean, mean[k], 1e-6) << k;
     EXPECT_NEAR(d.reward_sd, sd[k], 1e-6) << k;
-    EXPECT_NEAR(d.mean_return, ret[k], 1e-6) << k;
-    EXPECT_EQ(d.noise_model, "normal");
+    EXPECT_NEAR(d.info.mean_return, ret[k], 1e-6) << k;
+    EXPECT_EQ(d.info.noise_model, "normal");
   }
-  EXPECT_NEAR(s.demonstrators[1].noise_level, 0.5, 1e-12);
+  EXPECT_NEAR(s.demonstrators[1].info.noise_level, 0.5, 1e-12);
   // means 2, 2, -0.5 (a tie) against returns 4, 3, -1: ranks (2.5, 2.5, 1) and (3, 2, 1)
   EXPECT_NEAR(s.spearman_return, 0.8660254, 1e-6);
   EXPECT_NEAR(s.spearman_noise, 0.8660254, 1e-6);

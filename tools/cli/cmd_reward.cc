@@ -127,13 +127,13 @@ void add_reward_command(CLI::App& app) {
       Json list = Json::array();
       for (const auto& d : s.demonstrators) {
         Json e = Json::object();
-        e["k"] = d.k;
-        e["file"] = d.path;
-        e["noise_model"] = d.noise_model;
-        e["noise_level"] = number_or_null(d.noise_level);
-        e["rows"] = d.rows;
-        e["episodes"] = d.episodes;
-        e["mean_return"] = number_or_null(d.mean_return);
+        e["k"] = d.info.k;
+        e["file"] = d.info.path;
+        e["noise_model"] = d.info.noise_model;
+        e["noise_level"] = number_or_null(d.info.noise_level);
+        e["rows"] = d.info.rows;
+        e["episodes"] = d.info.episodes;
+        e["mean_return"] = number_or_null(d.info.mean_return);
         e["reward_mean"] = number_or_null(d.reward_mean);
         e["reward_sd"] = number_or_null(d.reward_sd);
         list.push_back(e);
@@ -141,10 +141,10 @@ void add_reward_command(CLI::App& app) {
       j["demonstrators"] = list;
       if (o->episodes > 0) {
         Json a = Json::object();
-        a["episodes"] = agent.episodes;
+        a["episodes"] = agent.info.episodes;
         a["seed"] = o->seed;
-        a["rows"] = agent.rows;
-        a["mean_return"] = number_or_null(agent.mean_return);
+        a["rows"] = agent.info.rows;
+        a["mean_return"] = number_or_null(agent.info.mean_return);
         a["reward_mean"] = number_or_null(agent.reward_mean);
         a["reward_sd"] = number_or_null(agent.reward_sd);
         j["agent"] = a;
@@ -162,15 +162,15 @@ void add_reward_command(CLI::App& app) {
     std::cout << fmt::format("{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n", "k", "file",
                              "level", "rows", "return", "reward mean", "reward sd");
     for (const auto& d : s.demonstrators)
-      std::cout << fmt::format("{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n", d.k,
-                               std::filesystem::path(d.path).filename().string(),
-                               fixed_or_dash(d.noise_level, 2), d.rows,
-                               fixed_or_dash(d.mean_return, 1), fixed_or_dash(d.reward_mean, 4),
-                               fixed_or_dash(d.reward_sd, 4));
+      std::cout << fmt::format("{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n", d.info.k,
+                               std::filesystem::path(d.info.path).filename().string(),
+                               fixed_or_dash(d.info.noise_level, 2), d.info.rows,
+                               fixed_or_dash(d.info.mean_return, 1),
+                               fixed_or_dash(d.reward_mean, 4), fixed_or_dash(d.reward_sd, 4));
     if (o->episodes > 0)
       std::cout << fmt::format("{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n", "-",
                                fmt::format("the policy (greedy episodes: {})", o->episodes), "-",
-                               agent.rows, fixed_or_dash(agent.mean_return, 1),
+                               agent.info.rows, fixed_or_dash(agent.info.mean_return, 1),
                                fixed_or_dash(agent.reward_mean, 4),
                                fixed_or_dash(agent.reward_sd, 4));
     std::cout << fmt::format(
