@@ -1,7 +1,6 @@
 // `vild reward`: a run's learned reward on its own demonstrations and on files given with --demos
 // (seeded Pendulum-v0 runs on the shared data), and the errors for runs without a learned reward
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -19,12 +18,7 @@ using test::run_vild;
 
 const std::string kData = std::string(VILD_SHARED_DIR) + "/datasets/vild/TRAJ_h5/Pendulum-v0";
 
-std::string fresh_dir(const std::string& name) {
-  const auto d =
-      fs::temp_directory_path() / ("vild_reward_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d.string();
-}
+std::string fresh_dir(const std::string& name) { return test::fresh_dir("reward", name); }
 
 std::string train(const std::string& method, int steps = 2000) {
   const std::string out = fresh_dir(method + std::to_string(steps));
