@@ -32,8 +32,16 @@ const Selected& selected() {
   static const Selected s = [] {
     Selected out;
     __builtin_cpu_init();
-    const char* env = std::getenv("VILD_GEMM");  // "aten": torch's at::mm everywhere
+    // "aten": torch's at::mm everywhere; "avx2": the AVX2 kernel even on an AVX-512 CPU (the
+    // bits the AVX2 machines give, e.g. for tests/tools/run_loop_compat_test.cc's fixtures)
+    const char* env = std::getenv("VILD_GEMM");
     if (env != nullptr && std::string(env) == "aten") return out;
+    if (env != nullptr && std::string(env) == "avx2" && __builtin_cpu_supports("avx2") &&
+        __builtin_cpu_supports("fma")) {
+      out.fn = &detail::sgemm_avx2;
+      out.name = "avx2";
+      return out;
+    }
     if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
         __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw") &&
         __builtin_cpu_supports("fma")) {

@@ -25,7 +25,8 @@ at::Tensor mm(const at::Tensor& a, const at::Tensor& b);
 /// bias + a b with bias [n] added to every row (at::addmm(bias, a, b))
 at::Tensor addmm(const at::Tensor& bias, const at::Tensor& a, const at::Tensor& b);
 /// "avx512", "avx2" or "aten": the kernel gemm_out uses on this CPU (the environment variable
-/// VILD_GEMM=aten selects at::mm everywhere, e.g. to compare)
+/// VILD_GEMM=aten selects at::mm everywhere, e.g. to compare; VILD_GEMM=avx2 the AVX2 kernel
+/// on an AVX-512 CPU, whose kernel rounds differently)
 std::string gemm_kernel_name();
 
 }  // namespace vild::nets
