@@ -17,8 +17,9 @@ namespace vild {
 
 namespace {
 
-at::Tensor rows_of(std::vector<float>& data, int64_t begin, int64_t n, int64_t width) {
-  return at::from_blob(data.data() + begin * width, {n, width}, at::kFloat);
+// rows [begin, begin + n) of a row-major array, without a copy (the rewards only read them)
+at::Tensor rows_of(const std::vector<float>& data, int64_t begin, int64_t n, int64_t width) {
+  return at::from_blob(const_cast<float*>(data.data()) + begin * width, {n, width}, at::kFloat);
 }
 
 }  // namespace
@@ -29,22 +30,20 @@ DemoScoring score_demonstrators(RewardFunction& reward, const Demonstrations& de
   VILD_CHECK(chunk_rows > 0, "score_demonstrators: chunk_rows must be > 0, got ", chunk_rows);
   c10::NoGradGuard no_grad;
   const int64_t n = demos.rows(), ds = demos.obs_dim(), da = demos.act_dim();
-  // the learners read their inputs only; the copies keep the blobs' owners mutable
-  std::vector<float> states = demos.states(), actions = demos.actions();
-  std::vector<float> next = demos.next_states(), valid = demos.next_state_valid();
-  std::vector<int64_t> ids = demos.demonstrator_ids();
+  const std::vector<float> next = demos.next_states(), valid = demos.next_state_valid();
+  const std::vector<int64_t>& ids = demos.demonstrator_ids();
   std::vector<double> r(static_cast<size_t>(n));
   for (int64_t b = 0; b < n; b += chunk_rows) {
     const int64_t m = std::min(chunk_rows, n - b);
     TransitionBatch batch;
-    batch.obs = rows_of(states, b, m, ds);
-    batch.act = rows_of(actions, b, m, da);
+    batch.obs = rows_of(demos.states(), b, m, ds);
+    batch.act = rows_of(demos.actions(), b, m, da);
     batch.next_obs = rows_of(next, b, m, ds);
     batch.reward = at::zeros({m}, at::kFloat);
     batch.terminated = at::zeros({m}, at::kFloat);
     // an episode's last row has no recorded next state (next_obs repeats the state): a cut
-    batch.truncated = 1.0 - at::from_blob(valid.data() + b, {m}, at::kFloat);
-    batch.ids = at::from_blob(ids.data() + b, {m}, at::kLong);
+    batch.truncated = 1.0 - rows_of(valid, b, m, 1).reshape({m});
+    batch.ids = at::from_blob(const_cast<int64_t*>(ids.data()) + b, {m}, at::kLong);
     const at::Tensor out = reward.reward(batch).to(at::kDouble).contiguous().reshape({-1});
     VILD_CHECK(out.numel() == m, "score_demonstrators: the reward gave ", out.numel(),
                " values for a batch of ", m, " rows, expected one per row");

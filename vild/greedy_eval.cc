@@ -6,6 +6,7 @@
 #include <ATen/ATen.h>
 
 #include "envs/env_pool.h"
+#include "vild/demonstrations.h"
 #include "vild/error.h"
 #include "vild/latent_contexts.h"
 #include "vild/tensor_bridge.h"

@@ -10,7 +10,6 @@
 #include <vector>
 
 #include "envs/env.h"
-#include "vild/demonstrations.h"
 #include "vild/run_loop.h"
 
 namespace vild::envs {
@@ -18,6 +17,8 @@ class EnvPool;
 }  // namespace vild::envs
 
 namespace vild {
+
+struct DemoData;  // vild/demonstrations.h
 
 /// maps normalised policy actions ([-1, 1] per dim) to the env's bounds: the reference's
 /// NormalizeGymWrapper (a * |high| for symmetric bounds), here low + (a + 1)(high - low) / 2

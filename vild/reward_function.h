@@ -6,6 +6,9 @@
 
 #include <ATen/core/Tensor.h>
 
+#include <functional>
+#include <utility>
+
 #include "vild/transition.h"
 
 namespace vild {
@@ -15,6 +18,16 @@ class RewardFunction {
   virtual ~RewardFunction() = default;
   /// rewards [B] float32 for a batch, without gradient
   virtual at::Tensor reward(const TransitionBatch& batch) = 0;
+};
+
+/// a RewardFunction computed by a function (the learners' learned rewards, tests' rewards)
+class FunctionReward final : public RewardFunction {
+ public:
+  explicit FunctionReward(std::function<at::Tensor(const TransitionBatch&)> f) : f_(std::move(f)) {}
+  at::Tensor reward(const TransitionBatch& batch) override { return f_(batch); }
+
+ private:
+  std::function<at::Tensor(const TransitionBatch&)> f_;
 };
 
 /// the environment's own reward, as stored in the buffer

@@ -128,15 +128,8 @@ void set_cov_summary(Json& summary, const std::vector<double>& est, const std::v
 /// the end-of-run table: the estimates next to the truth per demonstrator, with the rank correlation
 std::string cov_report(const std::string& who, const std::vector<double>& est, const DemoTensors& demos);
 
-/// a RewardFunction computed by a function (the learners' learned rewards)
-class FunctionReward final : public RewardFunction {
- public:
-  explicit FunctionReward(std::function<at::Tensor(const TransitionBatch&)> f) : f_(std::move(f)) {}
-  at::Tensor reward(const TransitionBatch& batch) override { return f_(batch); }
-
- private:
-  std::function<at::Tensor(const TransitionBatch&)> f_;
-};
+/// the learners' learned rewards (vild/reward_function.h)
+using vild::FunctionReward;
 
 /// registers the --il.* options every reward-learning method shares bound to `config` (help texts and defaults beside the fields)
 void add_options(CLI::App& app, IlCommonConfig& config);

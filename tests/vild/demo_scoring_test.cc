@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <functional>
 #include <vector>
 
 #include "vild/demonstrations.h"
@@ -15,15 +14,6 @@
 
 namespace vild {
 namespace {
-
-class LambdaReward final : public RewardFunction {
- public:
-  explicit LambdaReward(std::function<at::Tensor(const TransitionBatch&)> f) : f_(std::move(f)) {}
-  at::Tensor reward(const TransitionBatch& b) override { return f_(b); }
-
- private:
-  std::function<at::Tensor(const TransitionBatch&)> f_;
-};
 
 // one file per demonstrator: obs_dim 2, act_dim 1; rows' first action column `act`, every row's
 // env reward `env_reward`, episodes of `lengths`
@@ -64,7 +54,7 @@ at::Tensor first_action(const TransitionBatch& b) { return b.act.select(1, 0).cl
 
 TEST(DemoScoring, MeansSpreadsAndReturnsPerDemonstrator) {
   const Demonstrations demos = three_demonstrators();
-  LambdaReward r(first_action);
+  FunctionReward r(first_action);
   const DemoScoring s = score_demonstrators(r, demos);
   ASSERT_EQ(s.demonstrators.size(), 3u);
   const double mean[] = {2.0, 2.0, -0.5};
@@ -90,13 +80,13 @@ TEST(DemoScoring, MeansSpreadsAndReturnsPerDemonstrator) {
 TEST(DemoScoring, RankCorrelationFollowsTheReward) {
   const Demonstrations demos = three_demonstrators();
   // the env reward itself ranks them as their returns do; its negative the other way round
-  LambdaReward same([](const TransitionBatch& b) { return b.obs.select(1, 1).neg(); });
-  LambdaReward reversed([](const TransitionBatch& b) { return b.obs.select(1, 1).clone(); });
+  FunctionReward same([](const TransitionBatch& b) { return b.obs.select(1, 1).neg(); });
+  FunctionReward reversed([](const TransitionBatch& b) { return b.obs.select(1, 1).clone(); });
   EXPECT_NEAR(score_demonstrators(same, demos).spearman_return, 1.0, 1e-12);
   EXPECT_NEAR(score_demonstrators(reversed, demos).spearman_return, -1.0, 1e-12);
   EXPECT_NEAR(score_demonstrators(reversed, demos).spearman_noise, -1.0, 1e-12);
   // a constant reward ranks nothing
-  LambdaReward flat([](const TransitionBatch& b) { return at::ones({b.obs.size(0)}); });
+  FunctionReward flat([](const TransitionBatch& b) { return at::ones({b.obs.size(0)}); });
   EXPECT_TRUE(std::isnan(score_demonstrators(flat, demos).spearman_return));
 }
 
@@ -104,7 +94,7 @@ TEST(DemoScoring, BatchesCarryNextStatesEpisodeEndsAndIds) {
   const Demonstrations demos = three_demonstrators();
   // within an episode next_obs - obs = 10; at its last row the next state is not recorded
   // (truncated 1, next_obs the row's own state); ids say the demonstrator
-  LambdaReward r([](const TransitionBatch& b) {
+  FunctionReward r([](const TransitionBatch& b) {
     const at::Tensor step = (b.next_obs - b.obs).select(1, 0);
     return step + 100.0 * b.truncated + 1000.0 * b.ids.to(at::kFloat) + 1e4 * b.terminated;
   });
@@ -119,7 +109,7 @@ TEST(DemoScoring, BatchesCarryNextStatesEpisodeEndsAndIds) {
 
 TEST(DemoScoring, ARewardOfTheWrongSizeIsAnError) {
   const Demonstrations demos = three_demonstrators();
-  LambdaReward r([](const TransitionBatch&) { return at::zeros({1}); });
+  FunctionReward r([](const TransitionBatch&) { return at::zeros({1}); });
   try {
     score_demonstrators(r, demos);
     FAIL() << "expected an error";

@@ -30,6 +30,20 @@ std::string fixed_or_dash(double v, int digits) {
   return std::isfinite(v) ? fmt::format("{:.{}f}", v, digits) : std::string("-");
 }
 
+// what a demonstrator and the agent's episodes share in the JSON
+Json score_json(const DemonstratorScore& d) {
+  Json e = Json::object();
+  e["rows"] = d.info.rows;
+  e["episodes"] = d.info.episodes;
+  e["mean_return"] = number_or_null(d.info.mean_return);
+  e["reward_mean"] = number_or_null(d.reward_mean);
+  e["reward_sd"] = number_or_null(d.reward_sd);
+  return e;
+}
+
+// one line of the table: k, file, level, rows, return, reward mean, reward sd
+constexpr const char* kRow = "{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n";
+
 }  // namespace
 
 void add_reward_command(CLI::App& app) {
@@ -98,11 +112,7 @@ void add_reward_command(CLI::App& app) {
     ar.read("learner", la);
     learner->load(la);
     Demonstrations scored;
-    if (!o->demos.empty()) {
-      DemoLoadOptions sl;
-      sl.one_id_per_episode = opt.demo_per_episode;
-      scored = Demonstrations::load(o->demos, spec, sl);
-    }
+    if (!o->demos.empty()) scored = Demonstrations::load(o->demos, spec, dl);
     const Demonstrations& data = o->demos.empty() ? own : scored;
     const DemoScoring s = score_demonstrators(learner->reward_function(), data);
     // the policy's own greedy episodes under the same reward: where the agent stands among them
@@ -126,27 +136,17 @@ void add_reward_command(CLI::App& app) {
       j["own_demonstrations"] = o->demos.empty();
       Json list = Json::array();
       for (const auto& d : s.demonstrators) {
-        Json e = Json::object();
+        Json e = score_json(d);
         e["k"] = d.info.k;
         e["file"] = d.info.path;
         e["noise_model"] = d.info.noise_model;
         e["noise_level"] = number_or_null(d.info.noise_level);
-        e["rows"] = d.info.rows;
-        e["episodes"] = d.info.episodes;
-        e["mean_return"] = number_or_null(d.info.mean_return);
-        e["reward_mean"] = number_or_null(d.reward_mean);
-        e["reward_sd"] = number_or_null(d.reward_sd);
         list.push_back(e);
       }
       j["demonstrators"] = list;
       if (o->episodes > 0) {
-        Json a = Json::object();
-        a["episodes"] = agent.info.episodes;
+        Json a = score_json(agent);
         a["seed"] = o->seed;
-        a["rows"] = agent.info.rows;
-        a["mean_return"] = number_or_null(agent.info.mean_return);
-        a["reward_mean"] = number_or_null(agent.reward_mean);
-        a["reward_sd"] = number_or_null(agent.reward_sd);
         j["agent"] = a;
       }
       j["spearman_return"] = number_or_null(s.spearman_return);
@@ -159,20 +159,18 @@ void add_reward_command(CLI::App& app) {
         "demonstrators ({})\n",
         opt.method, opt.algo, opt.loop.env_id, run.steps, s.demonstrators.size(),
         o->demos.empty() ? "the run's own" : "from --demos");
-    std::cout << fmt::format("{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n", "k", "file",
-                             "level", "rows", "return", "reward mean", "reward sd");
+    std::cout << fmt::format(fmt::runtime(kRow), "k", "file", "level", "rows", "return",
+                             "reward mean", "reward sd");
     for (const auto& d : s.demonstrators)
-      std::cout << fmt::format("{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n", d.info.k,
-                               std::filesystem::path(d.info.path).filename().string(),
-                               fixed_or_dash(d.info.noise_level, 2), d.info.rows,
-                               fixed_or_dash(d.info.mean_return, 1),
-                               fixed_or_dash(d.reward_mean, 4), fixed_or_dash(d.reward_sd, 4));
+      std::cout << fmt::format(
+          fmt::runtime(kRow), d.info.k, std::filesystem::path(d.info.path).filename().string(),
+          fixed_or_dash(d.info.noise_level, 2), d.info.rows, fixed_or_dash(d.info.mean_return, 1),
+          fixed_or_dash(d.reward_mean, 4), fixed_or_dash(d.reward_sd, 4));
     if (o->episodes > 0)
-      std::cout << fmt::format("{:>3}  {:<44} {:>6} {:>7} {:>10} {:>12} {:>10}\n", "-",
-                               fmt::format("the policy (greedy episodes: {})", o->episodes), "-",
-                               agent.info.rows, fixed_or_dash(agent.info.mean_return, 1),
-                               fixed_or_dash(agent.reward_mean, 4),
-                               fixed_or_dash(agent.reward_sd, 4));
+      std::cout << fmt::format(
+          fmt::runtime(kRow), "-", fmt::format("the policy (greedy episodes: {})", o->episodes),
+          "-", agent.info.rows, fixed_or_dash(agent.info.mean_return, 1),
+          fixed_or_dash(agent.reward_mean, 4), fixed_or_dash(agent.reward_sd, 4));
     std::cout << fmt::format(
         "Spearman(reward mean, return) {} | Spearman(reward mean, -noise "
         "level) {}\n",
