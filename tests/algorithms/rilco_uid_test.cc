@@ -1,7 +1,7 @@
 // RIL-Co and UID (algorithms/il/rilco.h, uid.h): the AP loss, the pseudo-negative selection, the
 // mixed risk and the reward on tiny tensors against hand-computed values; UID's PU risk with and
-// without the non-negative correction; both learners on synthetic data (ranking, which net gives
-// the reward, the split), save/load.
+// without the non-negative correction; both learners on synthetic data (ranking, which net picks
+// each net's pseudo-negatives, which net gives the reward, the split), save/load.
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
 #include <torch/serialize/input-archive.h>
@@ -193,6 +193,27 @@ TEST_F(RilcoUidTest, RilcoSplitsTheDataAndRewardsFromTheFirstNet) {
   // the demonstrations are all "expert" here: once both nets separate them from the agent, few
   // rows score negative, but early on pseudo-negatives are used
   EXPECT_GT(pseudo, 0);
+}
+
+// sets a reward net's output to `value` on every input (output layer: weights 0, bias value)
+void constant_output(nets::RewardNet& net, float value) {
+  c10::NoGradGuard no_grad;
+  auto params = net->parameters();
+  ASSERT_GE(params.size(), 2u);
+  params[params.size() - 2].zero_();  // the output layer's weight, then its bias
+  params.back().fill_(value);
+}
+
+TEST_F(RilcoUidTest, RilcoPseudoNegativesComeFromTheOtherNet) {
+  // net 1 scores every row negative, net 2 every row positive: net 1's pseudo-negatives are
+  // picked by net 2's scores (none qualify), net 2's by net 1's (every candidate, at most B)
+  auto trainer = trpo(3, 2);
+  Rilco l(synthetic_demos(), {}, small_common(), "trpo", "Pendulum-v0");
+  constant_output(l.net(0), -10.0f);
+  constant_output(l.net(1), 10.0f);
+  const Metrics m = l.update(agent_batch(64, 3, 2), *trainer, 0);
+  EXPECT_EQ(metric(m, "rilco/pseudo1"), 0.0);
+  EXPECT_EQ(metric(m, "rilco/pseudo2"), static_cast<double>(small_common().batch_size));
 }
 
 TEST_F(RilcoUidTest, UidRanksTheExpertPartAboveTheAgentLikePart) {
