@@ -37,15 +37,10 @@ using test::deterministic_rows;
 
 // the fixtures were recorded on AVX2 machines: TRPO's and SAC's hand-written passes multiply
 // with nets::gemm_out, whose AVX-512 kernel rounds differently, so the runs here use the AVX2
-// kernel on every CPU (VILD_GEMM=avx2, nets/gemm.h)
-// TRPO's runs still differ on an AVX-512 CPU with VILD_GEMM=avx2 (seen 2026-12-22 on an AMD EPYC
-// with AVX-512: the evaluations from the 5th significant digit on, after the first update; the
-// cause is not found), so their byte comparison runs on CPUs without AVX-512 only
-bool trpo_bits_differ_here(const std::string& name, const std::string& command) {
-  const bool trpo = name.rfind("trpo", 0) == 0 || command.find("--algo trpo") != std::string::npos;
-  return trpo && __builtin_cpu_supports("avx512f");
-}
-
+// kernel on every CPU (VILD_GEMM=avx2, nets/gemm.h). Its depth blocking is pinned
+// (nets/gemm_kernel.inc): before, it followed the machine's L1 size, so TRPO's products over
+// 1000 rows summed in blocks of 336 on a 48 KiB L1 and of 256 on the 32 KiB L1 the fixtures were
+// recorded with
 test::CommandResult run_vild_as_recorded(const std::string& args) {
   return test::run_shell("VILD_GEMM=avx2 " + std::string(VILD_BUILD_DIR) + "/vild " + args +
                          " 2>&1");
@@ -74,8 +69,6 @@ class OldRunResumes : public ::testing::TestWithParam<Case> {};
 
 TEST_P(OldRunResumes, ToTheSameProgress) {
   const Case c = GetParam();
-  if (trpo_bits_differ_here(c.name, c.command))
-    GTEST_SKIP() << c.name << ": recorded on an AVX2 CPU; TRPO's bits differ on AVX-512";
   const std::string dir = copy_fixture(c.name);
   const auto r = run_vild_as_recorded(std::string(c.command) + " --resume " + dir + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -128,8 +121,6 @@ std::string with_demos(std::string command) {
 
 TEST_P(OldRunReproduces, ProgressBytes) {
   const Case c = GetParam();
-  if (trpo_bits_differ_here(c.name, c.command))
-    GTEST_SKIP() << c.name << ": recorded on an AVX2 CPU; TRPO's bits differ on AVX-512";
   const std::string command = with_demos(c.command);
   if (command != c.command &&
       !fs::exists(fs::path(VILD_SHARED_DIR) /
