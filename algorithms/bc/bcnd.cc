@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -70,14 +71,29 @@ void Bcnd::start_round(int64_t round) {
   // pi_old := the ensemble as the previous round left it
   for (size_t k = 0; k < policies_.size(); ++k) nets::hard_update(*old_[k], *policies_[k]);
   round_ = round;
+  refresh_log_r();
 }
 
-at::Tensor Bcnd::weights(const at::Tensor& states, const at::Tensor& actions) {
-  if (round_ == 0) return bcnd_weights({}, states.size(0));
+void Bcnd::refresh_log_r() {
+  // pi_old is frozen for the whole round, so R(s, a) of every row is computed once here, not on
+  // every minibatch (in chunks, to bound the memory on large data sets)
+  log_r_ = at::Tensor();
+  if (round_ == 0) return;
   c10::NoGradGuard no_grad;
-  std::vector<at::Tensor> lp;
-  for (auto& p : old_) lp.push_back(p->log_prob(states, actions));
-  return bcnd_weights(bcnd_log_weights(at::stack(lp, 0)), states.size(0));
+  constexpr int64_t kChunk = 16384;
+  std::vector<at::Tensor> parts;
+  for (int64_t start = 0; start < demos_.rows(); start += kChunk) {
+    const int64_t len = std::min(kChunk, demos_.rows() - start);
+    const at::Tensor s = demos_.states.narrow(0, start, len), u = demos_.actions.narrow(0, start, len);
+    std::vector<at::Tensor> lp;
+    for (auto& p : old_) lp.push_back(p->log_prob(s, u));
+    parts.push_back(bcnd_log_weights(at::stack(lp, 0)));
+  }
+  log_r_ = at::cat(parts);
+}
+
+at::Tensor Bcnd::weights(const at::Tensor& idx) const {
+  return bcnd_weights(log_r_.defined() ? log_r_.index_select(0, idx) : at::Tensor(), idx.size(0));
 }
 
 Metrics Bcnd::update(int64_t step) {
@@ -85,7 +101,7 @@ Metrics Bcnd::update(int64_t step) {
   if (round != round_) start_round(round);
   const at::Tensor idx = uniform_index(demos_.rows(), config_.batch_size, gen_);
   const at::Tensor s = demos_.states.index_select(0, idx), u = demos_.actions.index_select(0, idx);
-  const at::Tensor w = weights(s, u);
+  const at::Tensor w = weights(idx);
   double loss_sum = 0;
   for (size_t k = 0; k < policies_.size(); ++k) {
     const at::Tensor loss = bcnd_loss(policies_[k]->log_prob(s, u), w);
@@ -175,6 +191,7 @@ void Bcnd::load(torch::serialize::InputArchive& archive) {
   archive.read("rng", rng);
   gen_.set_state(rng);
   round_ = static_cast<int64_t>(read_scalar(archive, "round"));
+  refresh_log_r();
 }
 
 }  // namespace vild::algo

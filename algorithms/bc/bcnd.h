@@ -63,11 +63,14 @@ class Bcnd final : public SupervisedLearner {
 
   std::vector<nets::GaussianPolicy>& policies() { return policies_; }
   int64_t round() const { return round_; }
-  /// R(s, a) normalised as in update() for the given rows (ones in round 0)
-  at::Tensor weights(const at::Tensor& states, const at::Tensor& actions);
+  /// the weights update() gives the demonstration rows idx [B] as a minibatch: R(s, a)
+  /// normalised to mean 1 over them (ones in round 0)
+  at::Tensor weights(const at::Tensor& idx) const;
 
  private:
   void start_round(int64_t round);
+  /// log R of every demonstration row under the frozen ensemble (undefined in round 0)
+  void refresh_log_r();
   at::Tensor ensemble_mean(std::vector<nets::GaussianPolicy>& ps, const at::Tensor& obs);
 
   DemoTensors demos_;
@@ -77,6 +80,7 @@ class Bcnd final : public SupervisedLearner {
   std::vector<std::unique_ptr<torch::optim::Adam>> optims_;
   at::Generator gen_;
   int64_t round_ = 0;
+  at::Tensor log_r_;  // [N], refreshed when a round starts and on load
 };
 
 }  // namespace vild::algo

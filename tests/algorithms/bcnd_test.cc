@@ -92,10 +92,24 @@ TEST_F(BcndTest, RoundsMoveTheEnsembleToTheMajorityMode) {
   // round 0 is BC: the mean of the two modes, 0.7 (0.6) + 0.3 (-0.6) = 0.24
   const double bc_mean = mean_action(l);
   EXPECT_NEAR(bc_mean, 0.24, 0.1);
+  // round 1's weights come from the ensemble as round 0 left it: R = 1/K sum_k pi_k(a | s)
+  at::Tensor want;
+  {
+    c10::NoGradGuard no_grad;
+    std::vector<at::Tensor> lp;
+    for (auto& p : l.policies()) lp.push_back(p->log_prob(d.states, d.actions));
+    want = bcnd_weights(bcnd_log_weights(at::stack(lp, 0)), d.rows());
+  }
   l.update(300);
   EXPECT_EQ(l.round(), 1);
+  const at::Tensor all = at::arange(d.rows(), at::kLong);
+  const at::Tensor w = l.weights(all);
+  EXPECT_TRUE(w.allclose(want, 1e-6, 1e-6));
+  // a minibatch's weights are its rows' R normalised over the minibatch
+  const at::Tensor some = at::tensor({3, 450, 7}, at::kLong);
+  EXPECT_TRUE(l.weights(some).allclose(
+      bcnd_weights(at::log(want.index_select(0, some)), 3), 1e-5, 1e-6));
   // round 1's weights: the old ensemble (BC, centred near 0.24) finds +0.6 likelier than -0.6
-  const at::Tensor w = l.weights(d.states, d.actions);
   const double w_good = w.narrow(0, 0, 420).mean().item<double>(), w_bad = w.narrow(0, 420, 180).mean().item<double>();
   EXPECT_GT(w_good, w_bad);
   EXPECT_NEAR(w.mean().item<double>(), 1.0, 1e-5);
@@ -123,7 +137,8 @@ TEST_F(BcndTest, SaveLoadResumesExactly) {
   EXPECT_EQ(b.round(), 1);
   const at::Tensor obs = at::randn({8, 2});
   EXPECT_TRUE(a.act(obs).equal(b.act(obs)));
-  EXPECT_TRUE(a.weights(d.states, d.actions).equal(b.weights(d.states, d.actions)));
+  const at::Tensor all = at::arange(d.rows(), at::kLong);
+  EXPECT_TRUE(a.weights(all).equal(b.weights(all)));
   for (int64_t s = 320; s < 325; ++s) {
     const Metrics ma = a.update(s), mb = b.update(s);
     for (size_t i = 0; i < ma.size(); ++i) EXPECT_DOUBLE_EQ(ma[i].second, mb[i].second) << ma[i].first;
