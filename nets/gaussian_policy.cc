@@ -3,6 +3,7 @@
 #include <ATen/Functions.h>
 
 #include <cmath>
+#include <utility>
 
 #include "nets/gaussian.h"
 #include "vild/error.h"
@@ -106,6 +107,49 @@ at::Tensor GaussianPolicyImpl::entropy() {
              "GaussianPolicy::entropy(): the state-dependent policy has no state-independent "
              "entropy (call entropy(obs))");
   return gaussian_entropy(at::clamp(log_std_, kLogStdMin, kLogStdMax)).squeeze(0);
+}
+
+at::Tensor ensemble_log_prob(std::vector<GaussianPolicy>& members, const at::Tensor& obs,
+                             const at::Tensor& act) {
+  VILD_CHECK(!members.empty(), "ensemble_log_prob: no members");
+  const GaussianPolicyImpl& first = *members.front();
+  const auto k = static_cast<int64_t>(members.size());
+  for (const auto& m : members) {
+    VILD_CHECK(m->std_mode() == StdMode::kFree && m->obs_dim() == first.obs_dim() &&
+                   m->act_dim() == first.act_dim() && m->activation() == first.activation() &&
+                   m->options().hidden() == first.options().hidden(),
+               "ensemble_log_prob: every member needs the first's dims, hidden widths, "
+               "activation and a free log-std");
+  }
+  VILD_CHECK(obs.dim() == 2 && obs.size(1) == first.obs_dim() && act.dim() == 2 &&
+                 act.size(1) == first.act_dim() && act.size(0) == obs.size(0),
+             "ensemble_log_prob: expected obs [B, ", first.obs_dim(), "] and act [B, ",
+             first.act_dim(), "], got ", obs.sizes(), " and ", act.sizes());
+  // W^T [K, in, out] and b [K, 1, out] of one layer across the members
+  auto stacked = [&](auto layer_of) {
+    std::vector<at::Tensor> w, b;
+    for (auto& m : members) {
+      const torch::nn::Linear& l = layer_of(*m);
+      w.push_back(l->weight.t());
+      b.push_back(l->bias.unsqueeze(0));
+    }
+    return std::make_pair(at::stack(w), at::stack(b));
+  };
+  at::Tensor h = obs.unsqueeze(0).expand({k, obs.size(0), obs.size(1)});
+  for (size_t i = 0; i < first.hidden_layers().size(); ++i) {
+    const auto [w, b] = stacked([i](GaussianPolicyImpl& m) -> const torch::nn::Linear& {
+      return m.hidden_layers()[i];
+    });
+    h = apply_activation(at::baddbmm(b, h, w), first.activation());
+  }
+  const auto [w, b] = stacked([](GaussianPolicyImpl& m) -> const torch::nn::Linear& {
+    return m.mean_head();
+  });
+  const at::Tensor mean = fast_tanh(at::baddbmm(b, h, w));
+  std::vector<at::Tensor> ls;
+  for (auto& m : members) ls.push_back(m->log_std_parameter());
+  const at::Tensor log_std = at::clamp(at::stack(ls), kLogStdMin, kLogStdMax).expand_as(mean);
+  return gaussian_log_prob(act.unsqueeze(0).expand_as(mean), mean, log_std);
 }
 
 }  // namespace vild::nets

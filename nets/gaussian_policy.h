@@ -112,4 +112,12 @@ struct GaussianPolicyImpl : torch::nn::Module {
 };
 TORCH_MODULE(GaussianPolicy);
 
+/// log pi_k(act | obs) of every member of an ensemble of equally shaped policies, [K, B], in one
+/// batched pass: each layer's K weights are stacked (differentiably, so a loss on the result
+/// sends each member's gradient to its own parameters) and multiplied with baddbmm. Equals
+/// stacking members[k]->log_prob(obs, act) up to rounding. The members must have the same
+/// dims, hidden widths and activation and a free log-std (BC's policies; BCND's ensemble).
+at::Tensor ensemble_log_prob(std::vector<GaussianPolicy>& members, const at::Tensor& obs,
+                             const at::Tensor& act);
+
 }  // namespace vild::nets

@@ -85,9 +85,7 @@ void Bcnd::refresh_log_r() {
   for (int64_t start = 0; start < demos_.rows(); start += kChunk) {
     const int64_t len = std::min(kChunk, demos_.rows() - start);
     const at::Tensor s = demos_.states.narrow(0, start, len), u = demos_.actions.narrow(0, start, len);
-    std::vector<at::Tensor> lp;
-    for (auto& p : old_) lp.push_back(p->log_prob(s, u));
-    parts.push_back(bcnd_log_weights(at::stack(lp, 0)));
+    parts.push_back(bcnd_log_weights(nets::ensemble_log_prob(old_, s, u)));
   }
   log_r_ = at::cat(parts);
 }
@@ -102,13 +100,15 @@ Metrics Bcnd::update(int64_t step) {
   const at::Tensor idx = uniform_index(demos_.rows(), config_.batch_size, gen_);
   const at::Tensor s = demos_.states.index_select(0, idx), u = demos_.actions.index_select(0, idx);
   const at::Tensor w = weights(idx);
-  double loss_sum = 0;
-  for (size_t k = 0; k < policies_.size(); ++k) {
-    const at::Tensor loss = bcnd_loss(policies_[k]->log_prob(s, u), w);
-    optimizer_step(*optims_[k], loss);
-    loss_sum += loss.item<double>();
-  }
-  return {{"bcnd/loss", loss_sum / static_cast<double>(policies_.size())},
+  // the K members' losses in one batched pass; their sum's gradient is each member's own
+  const at::Tensor lp = nets::ensemble_log_prob(policies_, s, u);
+  std::vector<at::Tensor> losses;
+  for (int64_t k = 0; k < lp.size(0); ++k) losses.push_back(bcnd_loss(lp[k], w));
+  const at::Tensor loss = at::stack(losses);
+  for (auto& o : optims_) o->zero_grad();
+  loss.sum().backward();
+  for (auto& o : optims_) step_optimizer(*o);
+  return {{"bcnd/loss", loss.mean().item<double>()},
           {"bcnd/round", static_cast<double>(round_)},
           {"bcnd/weight_max", w.max().item<double>()}};
 }

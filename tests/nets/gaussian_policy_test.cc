@@ -185,5 +185,43 @@ TEST_F(GaussianPolicyTest, SampleGradientsFlowToAllParameters) {
   }
 }
 
+TEST_F(GaussianPolicyTest, EnsembleLogProbMatchesEachMemberWithItsGradients) {
+  // oracle: each member's own log_prob and its gradient from its own backward
+  for (Activation act : {Activation::kTanh, Activation::kRelu}) {
+    std::vector<GaussianPolicy> members;
+    for (int k = 0; k < 3; ++k) {
+      members.push_back(GaussianPolicy(GaussianPolicyOptions(4, 2).hidden({8, 6}).activation(act)));
+      c10::NoGradGuard no_grad;
+      members.back()->log_std_parameter().uniform_(-0.5, 0.5);  // distinct per member
+    }
+    const at::Tensor obs = at::randn({7, 4}), a = at::randn({7, 2});
+    const at::Tensor weights = at::rand({3, 7});  // a different loss weight per member and row
+    const at::Tensor lp = ensemble_log_prob(members, obs, a);
+    ASSERT_EQ(lp.sizes(), (std::vector<int64_t>{3, 7}));
+    for (auto& m : members) m->zero_grad();
+    (weights * lp).sum().backward();
+    std::vector<std::vector<at::Tensor>> grads;
+    for (auto& m : members) {
+      grads.emplace_back();
+      for (const auto& q : m->parameters()) grads.back().push_back(q.grad().clone());
+    }
+    for (size_t k = 0; k < members.size(); ++k) {
+      members[k]->zero_grad();
+      const at::Tensor own = members[k]->log_prob(obs, a);
+      EXPECT_TRUE(lp[static_cast<int64_t>(k)].allclose(own, 1e-5, 1e-5)) << k;
+      (weights[static_cast<int64_t>(k)] * own).sum().backward();
+      const auto params = members[k]->parameters();
+      ASSERT_EQ(params.size(), grads[k].size());
+      for (size_t i = 0; i < params.size(); ++i)
+        EXPECT_TRUE(params[i].grad().allclose(grads[k][i], 1e-5, 1e-5)) << k << " " << i;
+    }
+  }
+  std::vector<GaussianPolicy> mixed = {GaussianPolicy(GaussianPolicyOptions(4, 2).hidden({8})),
+                                       GaussianPolicy(GaussianPolicyOptions(4, 2).hidden({6}))};
+  EXPECT_THROW(ensemble_log_prob(mixed, at::randn({3, 4}), at::randn({3, 2})), Error);
+  std::vector<GaussianPolicy> none;
+  EXPECT_THROW(ensemble_log_prob(none, at::randn({3, 4}), at::randn({3, 2})), Error);
+}
+
 }  // namespace
 }  // namespace vild::nets
