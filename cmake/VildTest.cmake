@@ -10,7 +10,7 @@ function(vild_add_test name)
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${VILD_SOURCE_ROOT})
   target_compile_definitions(${name} PRIVATE
-    VILD_SHARED_DIR="${VILD_SOURCE_ROOT}/../shared"
+    VILD_SHARED_DIR="${VILD_SHARED_DIR}"  # cmake/VildSharedDir.cmake
     VILD_BUILD_DIR="${CMAKE_BINARY_DIR}")
   vild_set_warnings(${name})
   if(NOT ARG_LABELS)

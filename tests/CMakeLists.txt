@@ -35,3 +35,10 @@ if(CLUSTER_TESTS)
   vild_add_test(cluster_tests SOURCES ${CLUSTER_TESTS} LIBS vild_cli LABELS slow)
   add_dependencies(cluster_tests vild)
 endif()
+
+# cmake/VildFindSharedDir.cmake's lookup order on made-up trees (cmake -P, no build needed)
+add_test(NAME cmake.find_shared_dir
+         COMMAND ${CMAKE_COMMAND} -DVILD_CMAKE_DIR=${VILD_SOURCE_ROOT}/cmake
+                 -DWORK=${CMAKE_CURRENT_BINARY_DIR}/find_shared_dir
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/find_shared_dir_test.cmake)
+set_tests_properties(cmake.find_shared_dir PROPERTIES LABELS unit)

@@ -8,3 +8,7 @@ target_include_directories(vild_core PUBLIC $<BUILD_INTERFACE:${VILD_SOURCE_ROOT
 target_link_libraries(vild_core PUBLIC vild_envs ${TORCH_LIBRARIES} fmt::fmt Eigen3::Eigen
   nlohmann_json::nlohmann_json hdf5::hdf5_cpp hdf5::hdf5 ZLIB::ZLIB ${CMAKE_DL_LIBS})  # dlsym: vild/blas_info.cc
 vild_set_warnings(vild_core)
+# the folder cmake/VildSharedDir.cmake found; only this file sees it (no rebuild of the rest
+# when it changes)
+set_property(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/shared_data.cc APPEND PROPERTY
+  COMPILE_DEFINITIONS "VILD_CONFIGURED_SHARED_DIR=\"${VILD_SHARED_DIR}\"")

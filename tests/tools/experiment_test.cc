@@ -13,8 +13,10 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/scoped_env.h"
 #include "tests/tools/test_util.h"
 #include "tools/experiment/learning_speed.h"
+#include "tools/experiment/reference.h"
 #include "tools/experiment/run_files.h"
 #include "tools/experiment/runner.h"
 #include "tools/experiment/spec.h"
@@ -137,6 +139,32 @@ TEST(ExperimentSpec, EveryRepositorySpecParses) {
     ++n;
   }
   EXPECT_GE(n, 10);  // the paper's figures/tables, tiny and quickstart
+}
+
+// with no --data: $VILD_DATA, else datasets/vild/TRAJ_h5 of the shared folder ($VILD_SHARED_DIR
+// here); the reference curves: $VILD_REFERENCE, else its reference_results (when it exists)
+TEST(ExperimentSpec, DefaultDataAndReferenceComeFromTheSharedFolder) {
+  const std::string shared = fresh_dir("shared_default");
+  test::ScopedEnv env("VILD_SHARED_DIR", shared);
+  const Json j = Json::parse(R"J({"name": "t", "seeds": [1], "steps": 100, "levels": [0.01],
+    "tasks": [{"id": "n", "env": "Pendulum-v0", "noise": "normal",
+               "demos": {"dir": "${data}/${env}", "pattern": "${env}_TRAJ-N1000_${noise}${level}.h5"}}],
+    "methods": [{"id": "vild", "args": ["--demos", "${demos}"]}]})J");
+  const std::string file = "/Pendulum-v0/Pendulum-v0_TRAJ-N1000_normal0.01.h5";
+  {
+    test::ScopedEnv data("VILD_DATA", std::nullopt);
+    EXPECT_EQ(experiment::parse_spec(j, {"", "/out", "/spec"}).tasks.at(0).demos.at(0),
+              shared + "/datasets/vild/TRAJ_h5" + file);
+    EXPECT_EQ(experiment::parse_spec(j, {"/given", "/out", "/spec"}).tasks.at(0).demos.at(0), "/given" + file);
+  }
+  {
+    test::ScopedEnv data("VILD_DATA", "/from/env");
+    EXPECT_EQ(experiment::parse_spec(j, {"", "/out", "/spec"}).tasks.at(0).demos.at(0), "/from/env" + file);
+  }
+  test::ScopedEnv ref("VILD_REFERENCE", std::nullopt);
+  EXPECT_EQ(experiment::default_reference_dir(), "");  // no reference_results in it yet
+  fs::create_directories(shared + "/reference_results");
+  EXPECT_EQ(experiment::default_reference_dir(), shared + "/reference_results");
 }
 
 // ---------------------------------------------------------------- report statistics

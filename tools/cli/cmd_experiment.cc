@@ -65,7 +65,8 @@ void add_experiment_command(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   run->add_option("--data", ra->data, "Directory of the demonstration data, ${data} in specs (default: "
-                                      "$VILD_DATA, else ../shared/datasets/vild/TRAJ_h5 next to the repository)");
+                                      "$VILD_DATA, else datasets/vild/TRAJ_h5 in $VILD_SHARED_DIR or the shared folder "
+                                      "found when vild was configured)");
   run->add_option("--only", ra->o.only, "Run only the runs whose id (task/method/seedS) contains one of these comma-separated strings (e.g. normal/vild_is/,normal/gail/seed1); `failed`: the runs that failed or were stopped (see `vild experiment status`)");
   run->add_option("--backend", ra->backend, "local: this machine, --jobs at a time; slurm: a job array submitted with "
                                             "sbatch (one task per run); mpi: under `mpirun -n R`, each rank runs its share")
@@ -137,8 +138,8 @@ void add_experiment_command(CLI::App& app) {
   auto no_ref = std::make_shared<bool>(false);
   rep->add_option("--reference", *ref,
                   "The authors' training curves (reference_results: <METHOD>/<env>/*.csv.gz) set beside "
-                  "each cell (default: $VILD_REFERENCE, else ../shared/reference_results next to the "
-                  "repository)");
+                  "each cell (default: $VILD_REFERENCE, else reference_results in $VILD_SHARED_DIR or "
+                  "the shared folder found when vild was configured)");
   rep->add_flag("--no-reference", *no_ref, "Leave the authors' curves out");
   rep->callback([ro, ref, no_ref] {
     ro->reference_dir = *no_ref ? "" : !ref->empty() ? *ref : experiment::default_reference_dir();

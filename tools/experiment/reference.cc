@@ -15,6 +15,7 @@
 #include "tools/experiment/run_files.h"
 #include "tools/experiment/spec.h"
 #include "vild/error.h"
+#include "vild/shared_data.h"
 #include "vild/stats.h"
 
 namespace fs = std::filesystem;
@@ -157,16 +158,9 @@ ReferenceCell load_reference(const std::string& dir, const std::string& env,
 
 std::string default_reference_dir() {
   if (const char* e = std::getenv("VILD_REFERENCE"); e && *e) return e;
-  std::vector<fs::path> cands;
+  const std::string dir = shared_data_path("reference_results");  // vild/shared_data.h
   std::error_code ec;
-  const auto exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec)  // <repo>/build/vild -> <repo>/../shared/reference_results
-    cands.push_back(exe.parent_path() / ".." / ".." / "shared" / "reference_results");
-  cands.push_back(fs::current_path(ec) / ".." / "shared" / "reference_results");
-  cands.push_back("/work/shared/reference_results");
-  for (const auto& c : cands)
-    if (fs::is_directory(c, ec)) return fs::weakly_canonical(c, ec).string();
-  return "";
+  return !dir.empty() && fs::is_directory(dir, ec) ? dir : "";
 }
 
 }  // namespace vild::experiment

@@ -47,9 +47,8 @@ struct ReferenceCell {
 ReferenceCell load_reference(const std::string& dir, const std::string& env,
                              const std::string& noise, const ReferenceKey& key, int window);
 
-/// where the authors' curves are by default: $VILD_REFERENCE, else ../shared/reference_results
-/// next to the repository holding this program, else /work/shared/reference_results ("" when
-/// none of these exists)
+/// where the authors' curves are by default: $VILD_REFERENCE, else reference_results in the
+/// shared data folder (vild/shared_data.h); "" when neither exists
 std::string default_reference_dir();
 
 }  // namespace vild::experiment

@@ -28,6 +28,7 @@
 #include "vild/logger.h"
 #include "vild/run_dir.h"
 #include "vild/run_lock.h"
+#include "vild/shared_data.h"
 
 namespace fs = std::filesystem;
 
@@ -489,7 +490,9 @@ void check_data(const ExperimentSpec& spec, const std::set<std::string>& tasks) 
     for (const auto& f : tasks.count(t.id) ? t.demos : std::vector<std::string>{})
       VILD_CHECK(file_exists(f), "experiment '", spec.name, "', task '", t.id, "': demonstration file '", f,
                  "' not found; point --data (or $VILD_DATA) at the directory holding <env>/<files> "
-                 "(the authors' TRAJ_h5), or collect them with `vild collect`");
+                 "(the authors' TRAJ_h5; by default datasets/vild/TRAJ_h5 in $VILD_SHARED_DIR or in "
+                 "the shared folder found when vild was configured: '",
+                 shared_data_dir(), "'), or collect them with `vild collect`");
 }
 
 void ensure_spec_copy(const ExperimentSpec& spec, const std::string& spec_path, const std::string& out_dir) {

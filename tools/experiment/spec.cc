@@ -12,6 +12,7 @@
 #include "vild/error.h"
 #include "vild/run_dir.h"
 #include "vild/share_dir.h"
+#include "vild/shared_data.h"
 
 namespace fs = std::filesystem;
 
@@ -86,15 +87,9 @@ void check_id(const std::string& id, const std::string& where) {
              " (it names a directory)");
 }
 
-std::string default_data_dir(const std::string& spec_dir) {
+std::string default_data_dir() {
   if (const char* e = std::getenv("VILD_DATA"); e && *e) return e;
-  // tools/experiments/ -> <repo>/../shared/datasets/vild/TRAJ_h5 (as the tests' VILD_SHARED_DIR)
-  if (!spec_dir.empty()) {
-    const fs::path p = fs::weakly_canonical(fs::path(spec_dir) / ".." / ".." / ".." / "shared" /
-                                            "datasets" / "vild" / "TRAJ_h5");
-    if (fs::exists(p)) return p.string();
-  }
-  return "/work/shared/datasets/vild/TRAJ_h5";
+  return shared_data_path("datasets/vild/TRAJ_h5");  // vild/shared_data.h; "" when not found
 }
 
 }  // namespace
@@ -173,7 +168,7 @@ ExperimentSpec parse_spec(const Json& j, const SpecContext& ctx) {
   for (const auto& f : s.figures)
     VILD_CHECK(f == "curves" || f == "covariance" || f == "contexts", "spec.figures: unknown figure '",
                f, "'; accepted: curves, covariance, contexts");
-  const std::string data = ctx.data_dir.empty() ? default_data_dir(ctx.spec_dir) : ctx.data_dir;
+  const std::string data = ctx.data_dir.empty() ? default_data_dir() : ctx.data_dir;
 
   VILD_CHECK(j.contains("tasks") && j.at("tasks").is_array() && !j.at("tasks").empty(),
              "spec.tasks: a non-empty list of tasks is required");

@@ -58,7 +58,7 @@ struct ExperimentSpec {
 };
 
 struct SpecContext {
-  std::string data_dir;  // ${data}; empty: $VILD_DATA, else <repo>/../shared/datasets/vild/TRAJ_h5
+  std::string data_dir;  // ${data}; empty: $VILD_DATA, else datasets/vild/TRAJ_h5 in vild::shared_data_dir()
   std::string out_dir;   // ${out}
   std::string spec_dir;  // ${spec_dir} (the directory of the spec file)
 };

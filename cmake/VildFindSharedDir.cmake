@@ -1,0 +1,36 @@
+# vild_find_shared_dir(SRC OUT): the shared data folder for the source tree SRC, in this order:
+# $VILD_SHARED_DIR; SRC/../shared; ../shared beside SRC's git origin when that is a local folder.
+# OUT is "" when none exists; VILD_SHARED_DIR_FROM says which one was taken. Used by
+# cmake/VildSharedDir.cmake; tested by tests/cmake/find_shared_dir_test.cmake (cmake -P).
+function(vild_find_shared_dir src out)
+  if(DEFINED ENV{VILD_SHARED_DIR} AND NOT "$ENV{VILD_SHARED_DIR}" STREQUAL "")
+    set(${out} "$ENV{VILD_SHARED_DIR}" PARENT_SCOPE)
+    set(VILD_SHARED_DIR_FROM "\$VILD_SHARED_DIR" PARENT_SCOPE)
+    return()
+  endif()
+  if(IS_DIRECTORY "${src}/../shared")
+    get_filename_component(dir "${src}/../shared" REALPATH)
+    set(${out} "${dir}" PARENT_SCOPE)
+    set(VILD_SHARED_DIR_FROM "../shared beside the source tree" PARENT_SCOPE)
+    return()
+  endif()
+  find_program(VILD_GIT git)
+  if(VILD_GIT)
+    execute_process(COMMAND ${VILD_GIT} -C "${src}" config --get remote.origin.url
+                    OUTPUT_VARIABLE origin OUTPUT_STRIP_TRAILING_WHITESPACE
+                    RESULT_VARIABLE rc ERROR_QUIET)
+    string(REGEX REPLACE "^file://" "" origin "${origin}")
+    if(rc EQUAL 0 AND NOT origin STREQUAL "")
+      if(NOT IS_ABSOLUTE "${origin}")
+        set(origin "${src}/${origin}")
+      endif()
+      if(IS_DIRECTORY "${origin}" AND IS_DIRECTORY "${origin}/../shared")
+        get_filename_component(dir "${origin}/../shared" REALPATH)
+        set(${out} "${dir}" PARENT_SCOPE)
+        set(VILD_SHARED_DIR_FROM "../shared beside the origin ${origin}" PARENT_SCOPE)
+        return()
+      endif()
+    endif()
+  endif()
+  set(${out} "" PARENT_SCOPE)
+endfunction()
