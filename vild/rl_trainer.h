@@ -19,6 +19,8 @@ class InputArchive;
 
 namespace vild {
 
+class TaskPool;
+
 /// How a trainer wants its data. Actions live in the policy's normalised space: the loop
 /// multiplies them by the env's |act_high| (symmetric bounds) before stepping, as the reference's
 /// NormalizeGymWrapper does.
@@ -59,6 +61,11 @@ class RlTrainer {
   /// with and without it, and on any number of threads. The reward learner may read the trainer
   /// meanwhile (entropy_coef, log_prob) but must not change it.
   virtual void prepare_update_on(const TransitionBatch& /*batch*/) {}
+  /// the trainer's update threads (TRPO and SAC: `update_threads`; nullptr: none), which a
+  /// reward learner may use for independent pieces of its own update (VILD's reward loss beside
+  /// its gradient penalty). Tasks on it must not change the trainer and must end before the
+  /// learner's update returns.
+  virtual TaskPool* update_pool() { return nullptr; }
   /// the entropy coefficient (TRPO/PPO: constant; SAC: the learned temperature)
   virtual double entropy_coef() const = 0;
   /// log pi(a|s) [B] under the current policy, no gradient (AIRL's discriminator needs it)

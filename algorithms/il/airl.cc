@@ -46,11 +46,16 @@ Metrics Airl::step(const at::Tensor& s_real, const at::Tensor& a_real, const Tra
   const at::Tensor lp_real = alpha * policy_log_prob(trainer, s_real, a_real, config_.reference_log_prob);
   const at::Tensor lp_fake = alpha * policy_log_prob(trainer, s_fake, agent.act, config_.reference_log_prob);
   const at::Tensor x_real_in = at::cat({s_real, a_real}, 1), x_fake_in = at::cat({s_fake, agent.act}, 1);
-  const at::Tensor x_real = net_->forward(x_real_in), x_fake = net_->forward(x_fake_in);
-  const at::Tensor loss = airl_loss(x_real, x_fake, lp_real, lp_fake);
-  const at::Tensor gp = penalty([this](const at::Tensor& x) { return net_->forward(x); }, x_real_in,
-                                x_fake_in);
-  optimizer_step(*optim_, loss + gp);
+  at::Tensor x_real, x_fake;
+  const PenalisedStep s = penalised_update(
+      *optim_,
+      [&] {
+        x_real = net_->forward(x_real_in);
+        x_fake = net_->forward(x_fake_in);
+        return airl_loss(x_real, x_fake, lp_real, lp_fake);
+      },
+      [this](const at::Tensor& x) { return net_->forward(x); }, x_real_in, x_fake_in, trainer);
+  const at::Tensor &loss = s.loss, &gp = s.penalty;
   return {{"airl/loss", loss.item<double>()},
           {"airl/gp", gp.item<double>()},
           {"airl/reward_real", x_real.mean().item<double>()},

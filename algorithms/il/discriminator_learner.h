@@ -62,6 +62,12 @@ class DiscriminatorLearner : public RewardLearner {
   /// the gradient penalty of spec §4.3 with this run's lambda, mode and center
   at::Tensor penalty(const std::function<at::Tensor(const at::Tensor&)>& d, const at::Tensor& x_real,
                      const at::Tensor& x_fake);
+  /// one step of `optim` on loss_fn() + penalty(d, x_real, x_fake): the penalty's rows drawn
+  /// first, then the two graphs beside each other on the trainer's update threads
+  /// (penalised_step; the same bits on any number of threads). loss_fn must not draw from gen_.
+  PenalisedStep penalised_update(torch::optim::Optimizer& optim, const std::function<at::Tensor()>& loss_fn,
+                                 const std::function<at::Tensor(const at::Tensor&)>& d,
+                                 const at::Tensor& x_real, const at::Tensor& x_fake, RlTrainer& trainer);
   /// the agent's observations without InfoGAIL's one-hot context columns
   at::Tensor agent_states(const TransitionBatch& agent) const;
 

@@ -28,15 +28,19 @@ Gail::~Gail() = default;
 
 
 Metrics Gail::step(const at::Tensor& s_real, const at::Tensor& a_real, const TransitionBatch& agent,
-                   RlTrainer& /*trainer*/, int64_t /*total_step*/) {
+                   RlTrainer& trainer, int64_t /*total_step*/) {
   const at::Tensor x_real_in = at::cat({s_real, a_real}, 1);
   const at::Tensor x_fake_in = at::cat({agent_states(agent), agent.act}, 1);
-  // the BCE acts on the network's output (the logit itself with the default clip 0)
-  const at::Tensor f_real = net_->forward(x_real_in), f_fake = net_->forward(x_fake_in);
-  const at::Tensor loss = gail_loss(f_real, f_fake, common_.bce_negative);
-  const at::Tensor gp = penalty([this](const at::Tensor& x) { return net_->forward(x); }, x_real_in,
-                                x_fake_in);
-  optimizer_step(*optim_, loss + gp);
+  at::Tensor f_real, f_fake;
+  const PenalisedStep s = penalised_update(
+      *optim_,
+      [&] {  // the BCE acts on the network's output (the logit itself with the default clip 0)
+        f_real = net_->forward(x_real_in);
+        f_fake = net_->forward(x_fake_in);
+        return gail_loss(f_real, f_fake, common_.bce_negative);
+      },
+      [this](const at::Tensor& x) { return net_->forward(x); }, x_real_in, x_fake_in, trainer);
+  const at::Tensor &loss = s.loss, &gp = s.penalty;
   c10::NoGradGuard no_grad;
   return {{"gail/loss", loss.item<double>()},
           {"gail/gp", gp.item<double>()},

@@ -4,6 +4,7 @@
 
 #include <ATen/Functions.h>
 #include <torch/autograd.h>
+#include <torch/optim/optimizer.h>
 
 #include <algorithm>
 #include <cmath>
@@ -11,10 +12,12 @@
 
 #include <fmt/format.h>
 
+#include "algorithms/rl/rl_util.h"
 #include "vild/demonstrations.h"
 #include "vild/error.h"
 #include "vild/json_io.h"
 #include "vild/stats.h"
+#include "vild/task_pool.h"
 
 namespace vild::algo {
 
@@ -70,26 +73,81 @@ std::string to_string(GpMode m) {
   return m == GpMode::kMix ? "mix" : m == GpMode::kReal ? "real" : "fake";
 }
 
-at::Tensor gradient_penalty(const std::function<at::Tensor(const at::Tensor&)>& d,
-                            const at::Tensor& x_real, const at::Tensor& x_fake, GpMode mode,
-                            double lambda, double center, at::Generator& gen) {
-  if (lambda == 0.0) return at::zeros({}, x_real.options());
+at::Tensor gradient_penalty_rows(const at::Tensor& x_real, const at::Tensor& x_fake, GpMode mode,
+                                 double lambda, at::Generator& gen) {
+  if (lambda == 0.0) return {};
   at::Tensor real = x_real.detach(), fake = x_fake.detach();
   const int64_t nr = real.size(0), nf = fake.size(0);
   if (nr > nf) real = real.index_select(0, uniform_index(nr, nf, gen));
   if (nf > nr) fake = fake.index_select(0, uniform_index(nf, nr, gen));
-  at::Tensor xh;
   if (mode == GpMode::kMix) {
     const at::Tensor alpha = at::rand({real.size(0), 1}, gen, real.options());
-    xh = alpha * real + (1 - alpha) * fake;
-  } else {
-    xh = mode == GpMode::kReal ? real : fake;
+    return alpha * real + (1 - alpha) * fake;
   }
-  xh = xh.detach().requires_grad_(true);
+  return mode == GpMode::kReal ? real : fake;
+}
+
+at::Tensor gradient_penalty_at(const std::function<at::Tensor(const at::Tensor&)>& d,
+                               const at::Tensor& rows, double lambda, double center) {
+  if (lambda == 0.0 || !rows.defined()) return at::zeros({}, at::TensorOptions().dtype(at::kFloat));
+  const at::Tensor xh = rows.detach().requires_grad_(true);
   const at::Tensor out = d(xh);
   const at::Tensor grad = torch::autograd::grad({out.sum()}, {xh}, {}, /*retain_graph=*/true,
                                                 /*create_graph=*/true)[0];
   return lambda * (grad.norm(2, {1}) - center).pow(2).mean();
+}
+
+at::Tensor gradient_penalty(const std::function<at::Tensor(const at::Tensor&)>& d,
+                            const at::Tensor& x_real, const at::Tensor& x_fake, GpMode mode,
+                            double lambda, double center, at::Generator& gen) {
+  if (lambda == 0.0) return at::zeros({}, x_real.options());
+  return gradient_penalty_at(d, gradient_penalty_rows(x_real, x_fake, mode, lambda, gen), lambda,
+                             center);
+}
+
+PenalisedStep penalised_step(torch::optim::Optimizer& optim, const std::function<at::Tensor()>& loss_fn,
+                             const std::function<at::Tensor()>& penalty_fn, TaskPool* pool) {
+  std::vector<at::Tensor> params;
+  for (const auto& group : optim.param_groups())
+    for (const auto& p : group.params()) params.push_back(p);
+  PenalisedStep out;
+  std::vector<at::Tensor> g_loss, g_pen;
+  // the gradients of one function of the parameters; unused parameters get undefined ones
+  auto grads_of = [&params](const at::Tensor& value) {
+    if (!value.requires_grad()) return std::vector<at::Tensor>(params.size());
+    return torch::autograd::grad({value}, params, {}, /*retain_graph=*/false,
+                                 /*create_graph=*/false, /*allow_unused=*/true);
+  };
+  auto penalty_task = [&] {
+    const at::Tensor pen = penalty_fn();
+    g_pen = grads_of(pen);
+    out.penalty = pen.detach();
+  };
+  TaskPool::Handle task;
+  if (pool != nullptr && pool->threads() > 1) task = pool->submit(penalty_task);
+  try {
+    const at::Tensor loss = loss_fn();
+    g_loss = grads_of(loss);
+    out.loss = loss.detach();
+  } catch (...) {
+    if (task) pool->cancel(task);  // the task reads this frame: it must end before we leave
+    throw;
+  }
+  if (task)
+    pool->wait(task);
+  else
+    penalty_task();
+  for (size_t i = 0; i < params.size(); ++i) {
+    const at::Tensor& a = g_loss[i];
+    const at::Tensor& b = g_pen[i];
+    // (a parameter neither uses gets a zero gradient, as zero_grad() then backward() gave it)
+    params[i].mutable_grad() = a.defined() && b.defined() ? a + b
+                               : a.defined()              ? a
+                               : b.defined()              ? b
+                                                          : at::zeros_like(params[i]);
+  }
+  step_optimizer(optim);
+  return out;
 }
 
 ResolvedIlCommon resolve_il_common(const IlCommonConfig& c, const std::string& algo,

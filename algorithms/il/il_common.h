@@ -20,8 +20,13 @@ class OutputArchive;
 class InputArchive;
 }  // namespace torch::serialize
 
+namespace torch::optim {
+class Optimizer;
+}  // namespace torch::optim
+
 namespace vild {
 class Demonstrations;
+class TaskPool;
 }  // namespace vild
 
 namespace CLI {
@@ -77,6 +82,27 @@ std::string to_string(GpMode m);
 at::Tensor gradient_penalty(const std::function<at::Tensor(const at::Tensor&)>& d,
                             const at::Tensor& x_real, const at::Tensor& x_fake, GpMode mode,
                             double lambda, double center, at::Generator& gen);
+/// the two halves of gradient_penalty: the rows x^ it evaluates (every random draw; undefined
+/// when lambda is 0) ...
+at::Tensor gradient_penalty_rows(const at::Tensor& x_real, const at::Tensor& x_fake, GpMode mode,
+                                 double lambda, at::Generator& gen);
+/// ... and lambda * mean((||grad D(x^)|| - center)^2) on them (no random draw; zero when x^ is
+/// undefined)
+at::Tensor gradient_penalty_at(const std::function<at::Tensor(const at::Tensor&)>& d,
+                               const at::Tensor& xh, double lambda, double center);
+
+/// the values of a penalised_step
+struct PenalisedStep {
+  at::Tensor loss, penalty;  // 0-dim, detached
+};
+/// one step of `optim` on loss_fn() + penalty_fn() with the two gradients taken apart: loss_fn's
+/// graph on the calling thread, penalty_fn's as a task of `pool` (beside it when the pool has a
+/// second thread; nullptr or one thread: after it), summed per parameter (loss + penalty) and
+/// stepped. The same bits on any number of threads. Each function builds its graph from the
+/// current parameters and returns a 0-dim tensor; neither may draw random numbers (draw first:
+/// gradient_penalty_rows) nor change shared state.
+PenalisedStep penalised_step(torch::optim::Optimizer& optim, const std::function<at::Tensor()>& loss_fn,
+                             const std::function<at::Tensor()>& penalty_fn, TaskPool* pool);
 
 /// the options every reward-learning method shares (spec §0.1, §4.3)
 struct IlCommonConfig {

@@ -88,26 +88,28 @@ Metrics InfoGail::step(const at::Tensor& s_real, const at::Tensor& a_real,
                        const TransitionBatch& agent, RlTrainer& trainer, int64_t /*total_step*/) {
   const at::Tensor s_fake = agent_states(agent);
   const at::Tensor x_real_in = at::cat({s_real, a_real}, 1), x_fake_in = at::cat({s_fake, agent.act}, 1);
-  const at::Tensor out_real = net_->forward(x_real_in), out_fake = net_->forward(x_fake_in);
-  at::Tensor loss;
-  switch (loss_) {
-    case InfoLoss::kBce: loss = gail_loss(out_real, out_fake, common_.bce_negative); break;
-    case InfoLoss::kLinear: loss = meirl_loss(out_real, out_fake); break;
-    case InfoLoss::kAce: {
-      const double alpha = trainer.entropy_coef();
-      at::Tensor lp_real, lp_fake;
-      {
-        c10::NoGradGuard no_grad;
-        lp_real = alpha * marginal_log_prob(trainer, s_real, a_real);
-        lp_fake = alpha * marginal_log_prob(trainer, s_fake, agent.act);
-      }
-      loss = airl_loss(out_real, out_fake, lp_real, lp_fake);
-      break;
-    }
+  at::Tensor lp_real, lp_fake;  // the ACE loss's alpha log pi (read from the trainer first)
+  if (loss_ == InfoLoss::kAce) {
+    c10::NoGradGuard no_grad;
+    const double alpha = trainer.entropy_coef();
+    lp_real = alpha * marginal_log_prob(trainer, s_real, a_real);
+    lp_fake = alpha * marginal_log_prob(trainer, s_fake, agent.act);
   }
-  const at::Tensor gp = penalty([this](const at::Tensor& x) { return net_->forward(x); }, x_real_in,
-                                x_fake_in);
-  optimizer_step(*optim_, loss + gp);
+  at::Tensor out_real, out_fake;
+  const PenalisedStep s = penalised_update(
+      *optim_,
+      [&] {
+        out_real = net_->forward(x_real_in);
+        out_fake = net_->forward(x_fake_in);
+        switch (loss_) {
+          case InfoLoss::kBce: return gail_loss(out_real, out_fake, common_.bce_negative);
+          case InfoLoss::kLinear: return meirl_loss(out_real, out_fake);
+          case InfoLoss::kAce: break;
+        }
+        return airl_loss(out_real, out_fake, lp_real, lp_fake);
+      },
+      [this](const at::Tensor& x) { return net_->forward(x); }, x_real_in, x_fake_in, trainer);
+  const at::Tensor &loss = s.loss, &gp = s.penalty;
   // the posterior's CE step on the agent's (s, a, c)
   const at::Tensor c = contexts_of(agent);
   const at::Tensor logits = posterior_->forward(x_fake_in);

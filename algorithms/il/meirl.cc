@@ -26,14 +26,19 @@ MeIrl::~MeIrl() = default;
 
 
 Metrics MeIrl::step(const at::Tensor& s_real, const at::Tensor& a_real,
-                    const TransitionBatch& agent, RlTrainer& /*trainer*/, int64_t /*total_step*/) {
+                    const TransitionBatch& agent, RlTrainer& trainer, int64_t /*total_step*/) {
   const at::Tensor x_real_in = at::cat({s_real, a_real}, 1);
   const at::Tensor x_fake_in = at::cat({agent_states(agent), agent.act}, 1);
-  const at::Tensor x_real = net_->forward(x_real_in), x_fake = net_->forward(x_fake_in);
-  const at::Tensor loss = meirl_loss(x_real, x_fake);
-  const at::Tensor gp = penalty([this](const at::Tensor& x) { return net_->forward(x); }, x_real_in,
-                                x_fake_in);
-  optimizer_step(*optim_, loss + gp);
+  at::Tensor x_real, x_fake;
+  const PenalisedStep s = penalised_update(
+      *optim_,
+      [&] {
+        x_real = net_->forward(x_real_in);
+        x_fake = net_->forward(x_fake_in);
+        return meirl_loss(x_real, x_fake);
+      },
+      [this](const at::Tensor& x) { return net_->forward(x); }, x_real_in, x_fake_in, trainer);
+  const at::Tensor &loss = s.loss, &gp = s.penalty;
   return {{"meirl/loss", loss.item<double>()},
           {"meirl/gp", gp.item<double>()},
           {"meirl/reward_real", x_real.mean().item<double>()},

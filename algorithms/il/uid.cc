@@ -51,14 +51,21 @@ Uid::Uid(DemoTensors demos, const UidConfig& config, const IlCommonConfig& commo
 Uid::~Uid() = default;
 
 Metrics Uid::step(const at::Tensor& s_real, const at::Tensor& a_real, const TransitionBatch& agent,
-                  RlTrainer& /*trainer*/, int64_t /*total_step*/) {
+                  RlTrainer& trainer, int64_t /*total_step*/) {
   const at::Tensor x_real_in = at::cat({s_real, a_real}, 1);
   const at::Tensor x_fake_in = at::cat({agent_states(agent), agent.act}, 1);
-  const at::Tensor f_real = net_->forward(x_real_in), f_fake = net_->forward(x_fake_in);
-  const UidLoss l = uid_loss(f_real, f_fake, config_.alpha, config_.non_negative, common_.bce_negative);
-  const at::Tensor gp = penalty([this](const at::Tensor& x) { return net_->forward(x); }, x_real_in,
-                                x_fake_in);
-  optimizer_step(*optim_, l.loss + gp);
+  at::Tensor f_real, f_fake;
+  UidLoss l;
+  const PenalisedStep s = penalised_update(
+      *optim_,
+      [&] {
+        f_real = net_->forward(x_real_in);
+        f_fake = net_->forward(x_fake_in);
+        l = uid_loss(f_real, f_fake, config_.alpha, config_.non_negative, common_.bce_negative);
+        return l.loss;
+      },
+      [this](const at::Tensor& x) { return net_->forward(x); }, x_real_in, x_fake_in, trainer);
+  const at::Tensor& gp = s.penalty;
   c10::NoGradGuard no_grad;
   return {{"uid/loss", l.loss.item<double>()},
           {"uid/gp", gp.item<double>()},

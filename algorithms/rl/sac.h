@@ -104,6 +104,7 @@ class Sac final : public RlTrainer {
   /// generator's stream then differs from a run that never prepared (the train loop always
   /// updates on the batch it prepared)
   void prepare_update_on(const TransitionBatch& batch) override;
+  TaskPool* update_pool() override { return pool_.get(); }
   double entropy_coef() const override;
   /// log pi of a squashed action (atanh inversion; see TanhGaussianPolicy::log_prob)
   at::Tensor log_prob(const at::Tensor& obs, const at::Tensor& act) override;

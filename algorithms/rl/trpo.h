@@ -172,6 +172,7 @@ class Trpo final : public GaussianOnPolicyTrainer {
   /// regression's gradients come from hand-written passes over cached MLP activations (same
   /// maths as autograd, several times faster; tests compare them with an autograd oracle)
   Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards) override;
+  TaskPool* update_pool() override { return pool_.get(); }
   double entropy_coef() const override { return config_.entropy_coef; }
   void save(torch::serialize::OutputArchive& archive) const override;
   void load(torch::serialize::InputArchive& archive) override;

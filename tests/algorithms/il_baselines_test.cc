@@ -4,6 +4,7 @@
 // InfoGAIL's posterior identifying contexts, save/load.
 #include <ATen/ATen.h>
 #include <gtest/gtest.h>
+#include <torch/optim/adam.h>
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
 
@@ -20,8 +21,12 @@
 #include "algorithms/il/meirl.h"
 #include "algorithms/il/vail.h"
 #include "algorithms/rl/factory.h"
+#include "algorithms/rl/rl_util.h"
+#include "nets/module_utils.h"
+#include "nets/reward_net.h"
 #include "vild/error.h"
 #include "vild/rl_trainer.h"
+#include "vild/task_pool.h"
 
 namespace vild::algo {
 namespace {
@@ -100,6 +105,60 @@ TEST_F(IlBaselinesTest, GradientPenaltyInterpolations) {
   ASSERT_TRUE(w.grad().defined());
   // d/dw (||w|| - 1)^2 = 2 (||w|| - 1) w / ||w||
   EXPECT_NEAR(w.grad()[0].item<double>(), 2 * (std::sqrt(2.0) - 1) / std::sqrt(2.0), 1e-5);
+}
+
+// penalised_step (the loss's and the penalty's gradients apart, the penalty on a second thread)
+// is the optimiser step on their sum, up to float rounding, and the same bits with or without a
+// pool and on one or two threads; on relu the penalty leaves the last bias unused, and a zero
+// penalty has no graph at all
+TEST_F(IlBaselinesTest, PenalisedStepIsTheStepOnTheSumOnAnyThreads) {
+  TaskPool one(1), two(2);
+  for (auto act : {nets::Activation::kTanh, nets::Activation::kRelu})
+    for (double lambda : {10.0, 0.0}) {
+      SCOPED_TRACE(nets::to_string(act) + " lambda=" + std::to_string(lambda));
+      at::manual_seed(5);
+      nets::RewardNet ref(3, 2, std::vector<int64_t>{8, 6}, act, 0.0);
+      std::vector<nets::RewardNet> nets_;
+      for (int i = 0; i < 3; ++i) {
+        nets_.emplace_back(3, 2, std::vector<int64_t>{8, 6}, act, 0.0);
+        nets::hard_update(*nets_.back(), *ref);
+      }
+      const at::Tensor p_init = nets::flat_parameters(*ref).clone();
+      auto adam = [](nets::RewardNet& n) {
+        return std::make_unique<torch::optim::Adam>(n->parameters(), torch::optim::AdamOptions(0.01));
+      };
+      auto oref = adam(ref);
+      std::vector<std::unique_ptr<torch::optim::Adam>> opts;
+      for (auto& n : nets_) opts.push_back(adam(n));
+      at::Generator gen = at::detail::createCPUGenerator(7);
+      for (int u = 0; u < 3; ++u) {
+        const at::Tensor xr = at::randn({16, 5}, gen), xf = at::randn({16, 5}, gen);
+        const at::Tensor xh = gradient_penalty_rows(xr, xf, GpMode::kMix, lambda, gen);
+        auto loss_of = [&](nets::RewardNet& n) {
+          return [&n, &xr, &xf] { return n->logits(xf).mean() - n->logits(xr).mean(); };
+        };
+        auto pen_of = [&](nets::RewardNet& n) {
+          return [&n, &xh, lambda] {
+            return gradient_penalty_at([&n](const at::Tensor& x) { return n->forward(x); }, xh, lambda, 1.0);
+          };
+        };
+        const at::Tensor sum = loss_of(ref)() + pen_of(ref)();
+        optimizer_step(*oref, sum);
+        const PenalisedStep s0 = penalised_step(*opts[0], loss_of(nets_[0]), pen_of(nets_[0]), nullptr);
+        const PenalisedStep s1 = penalised_step(*opts[1], loss_of(nets_[1]), pen_of(nets_[1]), &one);
+        const PenalisedStep s2 = penalised_step(*opts[2], loss_of(nets_[2]), pen_of(nets_[2]), &two);
+        EXPECT_NEAR((s0.loss + s0.penalty).item<double>(), sum.item<double>(), 1e-5);
+        EXPECT_EQ(s0.penalty.item<double>() == 0.0, lambda == 0.0);
+        for (const PenalisedStep* s : {&s1, &s2}) {
+          EXPECT_EQ(s->loss.item<double>(), s0.loss.item<double>());
+          EXPECT_EQ(s->penalty.item<double>(), s0.penalty.item<double>());
+        }
+      }
+      const at::Tensor p_ref = nets::flat_parameters(*ref), p0 = nets::flat_parameters(*nets_[0]);
+      EXPECT_TRUE(at::allclose(p0, p_ref, 1e-5, 1e-6)) << (p0 - p_ref).abs().max().item<double>();
+      EXPECT_GT((p0 - p_init).abs().max().item<double>(), 1e-3);  // the steps did move them
+      for (int i : {1, 2}) EXPECT_TRUE(nets::flat_parameters(*nets_[i]).equal(p0)) << "pool " << i;
+    }
 }
 
 TEST_F(IlBaselinesTest, VailKlReferenceAndCorrectForms) {

@@ -30,6 +30,7 @@
 #include "tests/test_fixture.h"
 #include "vild/error.h"
 #include "vild/rl_trainer.h"
+#include "vild/task_pool.h"
 
 namespace vild::algo {
 namespace {
@@ -39,7 +40,9 @@ using test::SeededTest;
 // an RL trainer that only answers entropy_coef() (all VILD's update reads from it)
 class FakeTrainer final : public RlTrainer {
  public:
-  FakeTrainer(std::string name, double coef) : name_(std::move(name)), coef_(coef) {}
+  FakeTrainer(std::string name, double coef, TaskPool* pool = nullptr)
+      : name_(std::move(name)), coef_(coef), pool_(pool) {}
+  TaskPool* update_pool() override { return pool_; }
   std::string name() const override { return name_; }
   bool on_policy() const override { return name_ != "sac"; }
   int64_t batch_size() const override { return 1; }
@@ -56,6 +59,7 @@ class FakeTrainer final : public RlTrainer {
  private:
   std::string name_;
   double coef_;
+  TaskPool* pool_;
 };
 
 constexpr int64_t kDs = 2, kDa = 2, kK = 3, kRowsPerK = 8, kB = 6;
@@ -411,6 +415,38 @@ class VildUpdateTest : public SeededTest {};
 TEST_F(VildUpdateTest, LinearRewardMatchesTheReference) { check_all("linear"); }
 TEST_F(VildUpdateTest, LogSigmoidRewardMatchesTheReference) { check_all("softplus"); }
 TEST_F(VildUpdateTest, LogSigmoidNegativeRewardMatchesTheReference) { check_all("logsig-neg"); }
+
+// the reward step's loss and gradient penalty run beside each other on the trainer's update
+// threads (penalised_step): bit for bit the same parameters as without threads, on both reward
+// kinds, both activations and every gradient-penalty mode
+TEST_F(VildUpdateTest, UpdateThreadsChangeNothing) {
+  TaskPool one(1), two(2);
+  for (const char* reward : {"linear", "logsigmoid"})
+    for (auto act : {nets::Activation::kTanh, nets::Activation::kRelu})
+      for (GpMode gp : {GpMode::kMix, GpMode::kReal, GpMode::kFake}) {
+        SCOPED_TRACE(std::string(reward) + " " + nets::to_string(act) + " gp=" + to_string(gp));
+        VildConfig cfg = tiny_config();
+        cfg.reward = reward;
+        IlCommonConfig common = tiny_common();
+        common.activation = nets::to_string(act);
+        common.gp_mode = gp;
+        auto a = make_vild(cfg, common), b = make_vild(cfg, common), c = make_vild(cfg, common);
+        FakeTrainer ta("sac", 0.3), tb("sac", 0.3, &one), tc("sac", 0.3, &two);
+        for (int u = 0; u < 3; ++u) {
+          const TransitionBatch agent = agent_batch(kB, 20 + u);
+          const Metrics ma = a->update(agent, ta, 100), mb = b->update(agent, tb, 100),
+                        mc = c->update(agent, tc, 100);
+          for (const char* key : {"vild/reward_loss", "vild/gp"}) {
+            EXPECT_EQ(metric(ma, key), metric(mb, key)) << key;
+            EXPECT_EQ(metric(ma, key), metric(mc, key)) << key;
+          }
+          EXPECT_GT(metric(ma, "vild/gp"), 0);
+        }
+        expect_same_module(*a->reward_net(), *b->reward_net(), "one thread", 0);
+        expect_same_module(*a->reward_net(), *c->reward_net(), "two threads", 0);
+        expect_same_module(*a->posterior(), *c->posterior(), "posterior", 0);
+      }
+}
 
 TEST_F(VildUpdateTest, PaperFormsAndDrawsMatchTheReference) {
   // the paper's IS distribution, the untanh'd Gaussian q_psi, the true draw without replacement,
