@@ -112,7 +112,7 @@ INSTANTIATE_TEST_SUITE_P(V1, OldRunResumes,
 // airl here and the expected.csv of trpo_vild and trpo_infogail, when the reward step began to
 // take the loss's and the gradient penalty's gradients apart (algo::penalised_step, beside each
 // other on two threads) and sum them. Same algorithm, other rounding: the values first differ
-// in the 6th-7th significant digit, at the second evaluation after the first reward update
+// in the 6th-7th significant digit, at the first evaluation after the first reward update
 // (then the runs drift apart as RL runs do, up to 5% in MEIRL's last evaluation). The other
 // fixtures (RL alone, gail_ppo without a penalty, the BC family) are still c605f01's.
 class OldRunReproduces : public ::testing::TestWithParam<Case> {};
