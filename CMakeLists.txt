@@ -18,7 +18,7 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(VildWarnings)
 include(VildSanitizers)
 include(VildCcache)
-include(VildSharedDir)  # VILD_SHARED_DIR: the authors' data, for the tests and vild::shared_dir()
+include(VildSharedDir)  # VILD_SHARED_DIR: the authors' data, for the tests and vild::shared_data_dir()
 
 find_package(Threads REQUIRED)
 find_package(mujoco REQUIRED)

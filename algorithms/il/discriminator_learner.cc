@@ -55,11 +55,8 @@ PenalisedStep DiscriminatorLearner::penalised_update(
     torch::optim::Optimizer& optim, const std::function<at::Tensor()>& loss_fn,
     const std::function<at::Tensor(const at::Tensor&)>& d, const at::Tensor& x_real,
     const at::Tensor& x_fake, RlTrainer& trainer) {
-  const at::Tensor xh = gradient_penalty_rows(x_real, x_fake, common_.gp_mode, common_.gp_lambda, gen_);
-  const double lambda = common_.gp_lambda, center = common_.gp_center;
-  return penalised_step(
-      optim, loss_fn, [&d, &xh, lambda, center] { return gradient_penalty_at(d, xh, lambda, center); },
-      trainer.update_pool());
+  return gradient_penalised_step(optim, loss_fn, d, x_real, x_fake, common_.gp_mode,
+                                 common_.gp_lambda, common_.gp_center, gen_, trainer.update_pool());
 }
 
 void DiscriminatorLearner::save_sub(torch::serialize::OutputArchive& archive,

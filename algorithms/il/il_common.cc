@@ -100,7 +100,6 @@ at::Tensor gradient_penalty_at(const std::function<at::Tensor(const at::Tensor&)
 at::Tensor gradient_penalty(const std::function<at::Tensor(const at::Tensor&)>& d,
                             const at::Tensor& x_real, const at::Tensor& x_fake, GpMode mode,
                             double lambda, double center, at::Generator& gen) {
-  if (lambda == 0.0) return at::zeros({}, x_real.options());
   return gradient_penalty_at(d, gradient_penalty_rows(x_real, x_fake, mode, lambda, gen), lambda,
                              center);
 }
@@ -148,6 +147,18 @@ PenalisedStep penalised_step(torch::optim::Optimizer& optim, const std::function
   }
   step_optimizer(optim);
   return out;
+}
+
+PenalisedStep gradient_penalised_step(torch::optim::Optimizer& optim,
+                                      const std::function<at::Tensor()>& loss_fn,
+                                      const std::function<at::Tensor(const at::Tensor&)>& d,
+                                      const at::Tensor& x_real, const at::Tensor& x_fake, GpMode mode,
+                                      double lambda, double center, at::Generator& gen,
+                                      TaskPool* pool) {
+  const at::Tensor xh = gradient_penalty_rows(x_real, x_fake, mode, lambda, gen);  // every draw
+  return penalised_step(
+      optim, loss_fn, [&d, &xh, lambda, center] { return gradient_penalty_at(d, xh, lambda, center); },
+      pool);
 }
 
 ResolvedIlCommon resolve_il_common(const IlCommonConfig& c, const std::string& algo,

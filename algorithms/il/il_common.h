@@ -103,6 +103,14 @@ struct PenalisedStep {
 /// gradient_penalty_rows) nor change shared state.
 PenalisedStep penalised_step(torch::optim::Optimizer& optim, const std::function<at::Tensor()>& loss_fn,
                              const std::function<at::Tensor()>& penalty_fn, TaskPool* pool);
+/// penalised_step with gradient_penalty(d, x_real, x_fake, ...) as the penalty: its rows drawn
+/// from gen first, then the two graphs. loss_fn must not draw from gen.
+PenalisedStep gradient_penalised_step(torch::optim::Optimizer& optim,
+                                      const std::function<at::Tensor()>& loss_fn,
+                                      const std::function<at::Tensor(const at::Tensor&)>& d,
+                                      const at::Tensor& x_real, const at::Tensor& x_fake, GpMode mode,
+                                      double lambda, double center, at::Generator& gen,
+                                      TaskPool* pool);
 
 /// the options every reward-learning method shares (spec §0.1, §4.3)
 struct IlCommonConfig {

@@ -352,11 +352,10 @@ Metrics Vild::update(const TransitionBatch& agent, RlTrainer& trainer, int64_t t
     a = sample_posterior(s, u, k, false).action;
   }
   const at::Tensor x_real = at::cat({s, a}, 1), x_fake = at::cat({agent.obs, agent.act}, 1);
-  const at::Tensor xh = gradient_penalty_rows(x_real, x_fake, common_.gp_mode, common_.gp_lambda, gen_);
   at::Tensor f_real, f_fake;
   // the loss (Eq. 13's reward part) and the gradient penalty: two graphs, beside each other on
   // the RL trainer's update threads
-  const PenalisedStep step = penalised_step(
+  const PenalisedStep step = gradient_penalised_step(
       *reward_optim_,
       [&] {
         f_real = reward_net_->logits(x_real);
@@ -365,11 +364,8 @@ Metrics Vild::update(const TransitionBatch& agent, RlTrainer& trainer, int64_t t
           return vild_linear_reward_loss(reward_net_->transform(f_real), reward_net_->transform(f_fake), w);
         return vild_bce_reward_loss(f_real, f_fake, w, output_ == RewardOutput::kLogSigmoidNeg);
       },
-      [&] {
-        return gradient_penalty_at([this](const at::Tensor& x) { return reward_net_->forward(x); }, xh,
-                                   common_.gp_lambda, common_.gp_center);
-      },
-      trainer.update_pool());
+      [this](const at::Tensor& x) { return reward_net_->forward(x); }, x_real, x_fake,
+      common_.gp_mode, common_.gp_lambda, common_.gp_center, gen_, trainer.update_pool());
   const at::Tensor& loss = step.loss;
   const at::Tensor& gp = step.penalty;
   const double reward_s = now_seconds() - t_reward;
