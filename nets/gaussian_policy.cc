@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "nets/gaussian.h"
+#include "nets/linear.h"
 #include "vild/error.h"
 
 namespace vild::nets {
@@ -33,9 +34,9 @@ GaussianPolicyImpl::GaussianPolicyImpl(const GaussianPolicyOptions& options) : o
 GaussianParams GaussianPolicyImpl::forward(const at::Tensor& obs) {
   at::Tensor h = trunk_->forward(obs);
   GaussianParams p;
-  p.mean = fast_tanh(mean_head_->forward(h));
+  p.mean = fast_tanh(linear(h, mean_head_));
   if (log_std_head_) {
-    p.log_std = at::clamp(log_std_head_->forward(h), kLogStdMin, kLogStdMax);
+    p.log_std = at::clamp(linear(h, log_std_head_), kLogStdMin, kLogStdMax);
   } else {
     p.log_std = at::clamp(log_std_, kLogStdMin, kLogStdMax).expand_as(p.mean);
   }
@@ -80,10 +81,10 @@ PolicySample GaussianPolicyImpl::sample_full_from_noise(const at::Tensor& obs, b
 at::Tensor GaussianPolicyImpl::sample_action(const at::Tensor& obs,
                                              c10::optional<at::Generator> gen) {
   at::Tensor h = trunk_->forward(obs);
-  at::Tensor mean = fast_tanh(mean_head_->forward(h));
+  at::Tensor mean = fast_tanh(linear(h, mean_head_));
   at::Tensor eps = at::randn(mean.sizes(), std::move(gen), mean.options());
   // sigma * eps as in sample_full (kFree: sigma of the [1, d_a] vector, broadcast)
-  at::Tensor log_std = log_std_head_ ? log_std_head_->forward(h) : log_std_;
+  at::Tensor log_std = log_std_head_ ? linear(h, log_std_head_) : log_std_;
   return mean + at::exp(at::clamp(log_std, kLogStdMin, kLogStdMax)) * eps;
 }
 
@@ -93,7 +94,7 @@ at::Tensor GaussianPolicyImpl::log_prob(const at::Tensor& obs, const at::Tensor&
 }
 
 at::Tensor GaussianPolicyImpl::greedy_action(const at::Tensor& obs) {
-  ExactTanhGuard exact;  // the exported policy's arithmetic (nets/torchscript_export.cc)
+  ExactTorchOpsGuard exact;  // the exported policy's arithmetic (nets/torchscript_export.cc)
   return forward(obs).mean;
 }
 

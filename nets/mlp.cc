@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "nets/linear.h"
 #include "vild/error.h"
 
 namespace vild::nets {
@@ -101,14 +102,15 @@ struct EigenTanh : public torch::autograd::Function<EigenTanh> {
 }  // namespace
 
 namespace {
-thread_local bool exact_tanh = false;
+thread_local bool exact_ops = false;
 }  // namespace
 
-ExactTanhGuard::ExactTanhGuard() : previous_(exact_tanh) { exact_tanh = true; }
-ExactTanhGuard::~ExactTanhGuard() { exact_tanh = previous_; }
+ExactTorchOpsGuard::ExactTorchOpsGuard() : previous_(exact_ops) { exact_ops = true; }
+ExactTorchOpsGuard::~ExactTorchOpsGuard() { exact_ops = previous_; }
+bool exact_torch_ops() { return exact_ops; }
 
 at::Tensor fast_tanh(const at::Tensor& x) {
-  if (exact_tanh || x.scalar_type() != at::kFloat || !x.device().is_cpu() || x.numel() == 0) {
+  if (exact_ops || x.scalar_type() != at::kFloat || !x.device().is_cpu() || x.numel() == 0) {
     return at::tanh(x);
   }
   if (c10::GradMode::is_enabled() && x.requires_grad()) return EigenTanh::apply(x);
@@ -163,19 +165,19 @@ at::Tensor MlpImpl::forward_shared(const at::Tensor& shared, const at::Tensor& r
   const int64_t k = rows.size(0) / b;
   const torch::nn::Linear& first = layers_.empty() ? head_ : layers_.front();
   const at::Tensor& w = first->weight;
-  at::Tensor zs = at::addmm(first->bias, shared, w.narrow(1, 0, s).t());  // [B, H]
-  at::Tensor zr = at::mm(rows, w.narrow(1, s, r).t());                    // [k B, H]
+  at::Tensor zs = nets::linear(shared, w.narrow(1, 0, s), first->bias);  // [B, H]
+  at::Tensor zr = nets::linear(rows, w.narrow(1, s, r), at::Tensor());     // [k B, H]
   at::Tensor z = (zr.view({k, b, -1}) + zs).view({k * b, -1});
   if (layers_.empty()) return z;
   at::Tensor h = apply_activation(z, act_);
-  for (size_t i = 1; i < layers_.size(); ++i) h = apply_activation(layers_[i]->forward(h), act_);
-  return head_ ? head_->forward(h) : h;
+  for (size_t i = 1; i < layers_.size(); ++i) h = apply_activation(linear(h, layers_[i]), act_);
+  return head_ ? linear(h, head_) : h;
 }
 
 at::Tensor MlpImpl::forward(const at::Tensor& x) {
   at::Tensor h = x;
-  for (auto& l : layers_) h = apply_activation(l->forward(h), act_);
-  return head_ ? head_->forward(h) : h;
+  for (auto& l : layers_) h = apply_activation(linear(h, l), act_);
+  return head_ ? linear(h, head_) : h;
 }
 
 }  // namespace vild::nets

@@ -25,15 +25,19 @@ std::string to_string(Activation act);
 /// docs/training.md, "RL trainers: speed paths").
 at::Tensor fast_tanh(const at::Tensor& x);
 
-/// While alive (on this thread), fast_tanh computes the exact at::tanh. The greedy action uses it,
-/// so evaluation gives bit-for-bit the actions of the exported TorchScript policy (which calls
-/// torch.tanh): in chaotic envs such as HalfCheetah a 1e-7 difference changes an episode.
-class ExactTanhGuard {
+/// While alive (on this thread), fast_tanh computes the exact at::tanh and nets::linear /
+/// nets::matmul (nets/linear.h) torch's own at::linear / at::mm instead of the Eigen kernels. The
+/// greedy action uses it, so evaluation gives bit-for-bit the actions of the exported TorchScript
+/// policy (which calls torch.tanh and torch's Linear): in chaotic envs such as HalfCheetah a 1e-7
+/// difference changes an episode.
+/// true while an ExactTorchOpsGuard is alive on this thread
+bool exact_torch_ops();
+class ExactTorchOpsGuard {
  public:
-  ExactTanhGuard();
-  ~ExactTanhGuard();
-  ExactTanhGuard(const ExactTanhGuard&) = delete;
-  ExactTanhGuard& operator=(const ExactTanhGuard&) = delete;
+  ExactTorchOpsGuard();
+  ~ExactTorchOpsGuard();
+  ExactTorchOpsGuard(const ExactTorchOpsGuard&) = delete;
+  ExactTorchOpsGuard& operator=(const ExactTorchOpsGuard&) = delete;
 
  private:
   bool previous_;

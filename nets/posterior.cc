@@ -3,6 +3,7 @@
 #include <ATen/Functions.h>
 
 #include "nets/gaussian.h"
+#include "nets/linear.h"
 #include "vild/error.h"
 
 namespace vild::nets {
@@ -45,9 +46,9 @@ GaussianParams PosteriorImpl::forward(const at::Tensor& obs, const at::Tensor& u
              "], ids [B]; got ", obs.sizes(), ", ", u.sizes(), ", ", ids.sizes());
   const at::Tensor h = trunk_->forward(at::cat({obs, u}, 1));
   GaussianParams p;
-  p.mean = fast_tanh(gather_heads(mean_heads_->forward(h), ids, k, d));
+  p.mean = fast_tanh(gather_heads(linear(h, mean_heads_), ids, k, d));
   if (options_.std_mode() == StdMode::kStateDependent) {
-    p.log_std = at::clamp(gather_heads(log_std_heads_->forward(h), ids, k, d), kLogStdMin, kLogStdMax);
+    p.log_std = at::clamp(gather_heads(linear(h, log_std_heads_), ids, k, d), kLogStdMin, kLogStdMax);
   } else {
     p.log_std = at::clamp(log_std_.index_select(0, ids), kLogStdMin, kLogStdMax);
   }

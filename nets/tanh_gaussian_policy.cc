@@ -57,7 +57,7 @@ at::Tensor TanhGaussianPolicyImpl::log_prob(const at::Tensor& obs, const at::Ten
 }
 
 at::Tensor TanhGaussianPolicyImpl::greedy_action(const at::Tensor& obs) {
-  ExactTanhGuard exact;  // the exported policy's arithmetic (nets/torchscript_export.cc)
+  ExactTorchOpsGuard exact;  // the exported policy's arithmetic (nets/torchscript_export.cc)
   return at::tanh(gaussian_->forward(obs).mean);
 }
 

@@ -2,6 +2,7 @@
 
 #include <ATen/Functions.h>
 
+#include "nets/linear.h"
 #include "vild/error.h"
 
 namespace vild::nets {
@@ -27,11 +28,11 @@ std::pair<at::Tensor, at::Tensor> VdbDiscriminatorImpl::encode(const at::Tensor&
   VILD_CHECK(x.dim() == 2 && x.size(1) == obs_dim_ + act_dim_, "VDB discriminator: expected [B, ",
              obs_dim_ + act_dim_, "] rows of [s, a], got ", x.sizes());
   const at::Tensor h = trunk_->forward(x);
-  return {mean_head_->forward(h), logstd_head_->forward(h)};
+  return {linear(h, mean_head_), linear(h, logstd_head_)};
 }
 
 at::Tensor VdbDiscriminatorImpl::score(const at::Tensor& z) {
-  return score_head_->forward(z).squeeze(1);
+  return linear(z, score_head_).squeeze(1);
 }
 
 VdbOutput VdbDiscriminatorImpl::forward(const at::Tensor& x, at::Generator& gen) {

@@ -692,8 +692,8 @@ TEST_F(VildUpdateTest, GradientPenaltyDoubleBackwardThroughTheCustomTanh) {
   at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(1);
   const at::Tensor xr = at::randn({7, kDs + kDa}, gen), xf = at::randn({7, kDs + kDa}, gen);
   auto grads = [&](bool exact) {
-    std::unique_ptr<nets::ExactTanhGuard> guard;
-    if (exact) guard = std::make_unique<nets::ExactTanhGuard>();
+    std::unique_ptr<nets::ExactTorchOpsGuard> guard;
+    if (exact) guard = std::make_unique<nets::ExactTorchOpsGuard>();
     at::Generator g2 = at::make_generator<at::CPUGeneratorImpl>(2);
     const at::Tensor gp = gradient_penalty([&](const at::Tensor& z) { return net->forward(z); }, xr,
                                            xf, GpMode::kMix, 10.0, 1.0, g2);

@@ -167,6 +167,33 @@ TEST(ExperimentSpec, DefaultDataAndReferenceComeFromTheSharedFolder) {
   EXPECT_EQ(experiment::default_reference_dir(), shared + "/reference_results");
 }
 
+// `vild experiment run ant --out ant` twice from one folder: the second run's `ant` is the
+// experiment directory the first made, and must still name tools/experiments/ant.json
+TEST(ExperimentSpec, AFolderNamedLikeASpecDoesNotShadowIt) {
+  const std::string dir = fresh_dir("spec_shadow");
+  fs::create_directories(dir + "/tiny/runs");
+  const fs::path before = fs::current_path();
+  fs::current_path(dir);
+  std::string resolved, error;
+  try {
+    const auto spec = experiment::load_spec("tiny", {"/data", "/out", ""}, &resolved);
+    EXPECT_EQ(spec.name, "tiny");
+  } catch (const Error& e) {
+    error = e.what();
+  }
+  // a folder given as a path is refused as a folder, with the fix
+  try {
+    experiment::load_spec("./tiny", {"/data", "/out", ""});
+    error += "| no error for a folder";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("is a folder, expected a spec file"), std::string::npos)
+        << e.what();
+  }
+  fs::current_path(before);
+  EXPECT_EQ(error, "");
+  EXPECT_NE(resolved.find("tools/experiments/tiny.json"), std::string::npos) << resolved;
+}
+
 // ---------------------------------------------------------------- report statistics
 
 // a fake finished run: progress.csv rows (step, eval_return_mean[, extra columns]) and a summary

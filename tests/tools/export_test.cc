@@ -133,7 +133,7 @@ TEST_F(ExportTest, DeployReturnsMatchEval) {
   ASSERT_EQ(dp.exit_code, 0) << dp.output;
   const Json je = Json::parse(ev.output), jd = Json::parse(dp.output);
   const double me = je.at("mean_return").get<double>(), md = jd.at("mean_return").get<double>();
-  // the greedy action computes exactly what the exported module computes (nets::ExactTanhGuard),
+  // the greedy action computes exactly what the exported module computes (nets::ExactTorchOpsGuard),
   // so the returns agree to the printed precision
   EXPECT_NEAR(md, me, 1e-6 * std::max(1.0, std::abs(me))) << ev.output << "\n" << dp.output;
   const auto& re = je.at("returns");

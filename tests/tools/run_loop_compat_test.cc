@@ -113,8 +113,12 @@ INSTANTIATE_TEST_SUITE_P(V1, OldRunResumes,
 // take the loss's and the gradient penalty's gradients apart (algo::penalised_step, beside each
 // other on two threads) and sum them. Same algorithm, other rounding: the values first differ
 // in the 6th-7th significant digit, at the first evaluation after the first reward update
-// (then the runs drift apart as RL runs do, up to 5% in MEIRL's last evaluation). The other
-// fixtures (RL alone, gail_ppo without a penalty, the BC family) are still c605f01's.
+// (then the runs drift apart as RL runs do, up to 5% in MEIRL's last evaluation). Re-recorded
+// again, all of them (2026-12-24), when every Linear layer's autograd products moved onto the
+// Eigen kernels (nets::linear, nets/linear.h): the policies' sampling passes, the learners' and
+// BC's graphs now round as the hand-written passes do. Same algorithms, other rounding: e.g.
+// TRPO's last evaluation -1100.27 -> -1101.88, BC's -1095.5786 -> -1095.5786 (s.e. 43.932687 ->
+// 43.932676). The v1_runs checkpoints themselves are still c605f01's: they load and resume.
 class OldRunReproduces : public ::testing::TestWithParam<Case> {};
 
 std::string with_demos(std::string command) {

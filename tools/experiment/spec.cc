@@ -234,7 +234,9 @@ ExperimentSpec parse_spec(const Json& j, const SpecContext& ctx) {
 
 ExperimentSpec load_spec(const std::string& path, SpecContext ctx, std::string* resolved_path) {
   std::string p = path;
-  if (!fs::exists(p) && p.find('/') == std::string::npos) {
+  // a name is looked up unless a spec file of that name is here: a folder named like the spec
+  // (e.g. an experiment directory `--out ant` made by an earlier run) does not shadow it
+  if (!fs::is_regular_file(p) && p.find('/') == std::string::npos) {
     std::vector<std::string> candidates = {"tools/experiments/" + p + ".json", "tools/experiments/" + p};
     std::error_code ec;
     const auto exe = fs::read_symlink("/proc/self/exe", ec);
@@ -249,15 +251,17 @@ ExperimentSpec load_spec(const std::string& path, SpecContext ctx, std::string* 
 #endif
     std::string tried;
     for (const auto& c : candidates) {
-      if (fs::exists(c)) {
+      if (fs::is_regular_file(c)) {
         p = c;
         break;
       }
       tried += (tried.empty() ? "" : ", ") + c;
     }
-    VILD_CHECK(fs::exists(p), "experiment spec '", path, "' not found (tried ", tried,
+    VILD_CHECK(fs::is_regular_file(p), "experiment spec '", path, "' not found (tried ", tried,
                "; give a path, or a name of a file in tools/experiments/ such as 'tiny')");
   }
+  VILD_CHECK(!fs::is_directory(p), "experiment spec '", path, "' is a folder, expected a spec file "
+             "(.json); give the file's path, or a name of a file in tools/experiments/ such as 'tiny'");
   VILD_CHECK(fs::exists(p), "experiment spec '", path, "' not found (give a path, or a name of a file in "
              "tools/experiments/ such as 'tiny')");
   if (ctx.spec_dir.empty()) ctx.spec_dir = fs::weakly_canonical(fs::path(p)).parent_path().string();

@@ -1,0 +1,22 @@
+// nets/linear.h: the autograd graph's matrix products on nets::gemm_out. Every Linear layer of an
+// Mlp, the shared-first-layer pass and the posterior's heads go through these two nodes, so
+// autograd's products (forward, backward, and the gradient penalty's double backward) run on
+// the same Eigen kernels as the hand-written passes instead of torch's at::mm. Each node's
+// backward is written with the nodes themselves, so they are differentiable any number of
+// times. tests/nets/linear_test.cc checks them against torch's own at::mm / at::linear graph
+// (values, gradients and second derivatives).
+#pragma once
+
+#include <ATen/core/Tensor.h>
+#include <torch/nn/modules/linear.h>
+
+namespace vild::nets {
+
+/// a b ([m, k] x [k, n], float32 CPU) with an autograd node whose backward uses product() again
+at::Tensor product(const at::Tensor& a, const at::Tensor& b);
+/// x w^T + bias (at::linear) with one autograd node; bias may be undefined
+at::Tensor linear(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias);
+/// linear() on a torch::nn::Linear's parameters
+at::Tensor linear(const at::Tensor& x, const torch::nn::Linear& layer);
+
+}  // namespace vild::nets
