@@ -1,5 +1,6 @@
 // nets/gemm.h: float32 matrix products for the hand-written forward/backward passes (TRPO's
-// Fisher product and value regression, SAC's analytic update). On CPUs with AVX-512 or AVX2/FMA
+// Fisher product and value regression, SAC's analytic update) and for the autograd graphs'
+// Linear layers (nets/linear.h). On CPUs with AVX-512 or AVX2/FMA
 // they run Eigen's GEMM compiled for that instruction set (nets/gemm_kernel.inc, selected at run
 // time); elsewhere, or for layouts it does not take, torch's at::mm. Single-threaded and
 // deterministic: the same inputs give the same bits on any thread.

@@ -4,6 +4,8 @@
 #include <c10/core/GradMode.h>
 #include <torch/csrc/autograd/custom_function.h>
 
+#include <vector>
+
 #include "nets/gemm.h"
 #include "nets/mlp.h"
 #include "vild/error.h"
@@ -62,6 +64,12 @@ at::Tensor product(const at::Tensor& a, const at::Tensor& b) {
 }
 
 at::Tensor linear(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias) {
+  if (x.dim() != 2 && x.dim() >= 1 && weight.dim() == 2) {
+    // as at::linear: any leading dimensions, the rows flattened into one
+    std::vector<int64_t> sizes = x.sizes().vec();
+    sizes.back() = weight.size(0);
+    return linear(x.reshape({-1, x.size(-1)}), weight, bias).view(sizes);
+  }
   VILD_CHECK(x.dim() == 2 && weight.dim() == 2 && x.size(1) == weight.size(1) &&
                  (!bias.defined() || (bias.dim() == 1 && bias.size(0) == weight.size(0))),
              "nets::linear: input ", x.sizes(), ", weight ", weight.sizes(), ", bias ",

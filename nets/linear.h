@@ -14,7 +14,8 @@ namespace vild::nets {
 
 /// a b ([m, k] x [k, n], float32 CPU) with an autograd node whose backward uses product() again
 at::Tensor product(const at::Tensor& a, const at::Tensor& b);
-/// x w^T + bias (at::linear) with one autograd node; bias may be undefined
+/// x w^T + bias (at::linear) with one autograd node; bias may be undefined; x [B, in], or any
+/// leading dimensions [..., in] as at::linear takes
 at::Tensor linear(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias);
 /// linear() on a torch::nn::Linear's parameters
 at::Tensor linear(const at::Tensor& x, const torch::nn::Linear& layer);

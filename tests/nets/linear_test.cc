@@ -139,6 +139,10 @@ TEST(Linear, OnlyTheGradientsAskedForAndNoGraphWithoutGrad) {
   // no bias: the product alone
   expect_close(linear(x, w, at::Tensor()), at::mm(x, w.t()), "no bias");
   EXPECT_THROW(linear(x, at::randn({3, 4}), b), Error);
+  // one row as a vector and a batch of batches, as at::linear takes them
+  expect_close(linear(x[0], w, b), at::linear(x[0], w, b), "a 1-D input");
+  const at::Tensor x3 = at::randn({2, 4, 5});
+  expect_close(linear(x3, w, b), at::linear(x3, w, b), "a 3-D input");
 }
 
 TEST(Linear, ExactTorchOpsGuardGivesTorchsBits) {
