@@ -82,6 +82,18 @@ TEST(Train, WritesRunDirectoryFiles) {
   EXPECT_EQ(j.at("time_limit_ends").get<int>(), 4) << ev.output;
   EXPECT_TRUE(j.at("truncated")[3].get<bool>()) << ev.output;
   EXPECT_DOUBLE_EQ(j.at("mean_length").get<double>(), 200.0) << ev.output;
+  EXPECT_EQ(j.at("actions").get<std::string>(), "greedy") << ev.output;
+  // --stochastic: the actions sampled from the policy, as in training; reproducible (the
+  // trainer's random stream comes from the checkpoint), and other returns than the greedy ones
+  const auto st = run_vild("eval --checkpoint " + out + " --episodes 4 --json --stochastic");
+  ASSERT_EQ(st.exit_code, 0) << st.output;
+  const Json js = Json::parse(st.output);
+  EXPECT_EQ(js.at("actions").get<std::string>(), "sampled") << st.output;
+  EXPECT_NE(js.at("returns"), j.at("returns")) << st.output;
+  EXPECT_EQ(Json::parse(run_vild("eval --checkpoint " + out + " --episodes 4 --json --stochastic")
+                            .output)
+                .at("returns"),
+            js.at("returns"));
 }
 
 TEST(Train, ResumeAfterSigkillContinuesExactly) {

@@ -162,7 +162,7 @@ void add_eval_command(CLI::App& app) {
     int episodes = 10, threads = 1;
     uint64_t seed = 0;
     int64_t context = -1;
-    bool json = false;
+    bool json = false, stochastic = false;
   };
   auto o = std::make_shared<Opts>();
   cmd->add_option("--checkpoint", o->checkpoint, "A run directory or its checkpoints/latest.pt")->required();
@@ -174,6 +174,9 @@ void add_eval_command(CLI::App& app) {
                   "InfoGAIL: the latent context the policy acts with (default: the run's best "
                   "context, summary.json's best_context)");
   cmd->add_flag("--json", o->json, "Print one JSON object");
+  cmd->add_flag("--stochastic", o->stochastic,
+                "Act with actions sampled from the policy, as in training, instead of the greedy "
+                "ones (a diagnostic: the paper's protocol evaluates greedy actions)");
   cmd->callback([o] {
     set_torch_threads(1);
     auto run = load_run(o->checkpoint);
@@ -183,8 +186,16 @@ void add_eval_command(CLI::App& app) {
     if (env != run.options->loop.env_id)
       throw UsageError("--env: the checkpoint was trained on '" + run.options->loop.env_id +
                        "', not '" + env + "'");
-    const auto r = evaluate_greedy(env, greedy_policy(run), o->episodes, o->seed, o->threads,
-                                   context, run.context_dim);
+    if (o->stochastic && !run.trainer)
+      throw UsageError("--stochastic: '" + run.checkpoint + "' is a " + run.options->method +
+                       " run of `vild bc`, whose policies are evaluated by their mean only; "
+                       "--stochastic applies to runs of `vild train`");
+    RlTrainer::GreedyPolicy policy = greedy_policy(run);
+    if (o->stochastic)
+      policy = [t = run.trainer.get()](const at::Tensor& obs) { return t->act(obs, false); };
+    const auto r = evaluate_greedy(env, policy, o->episodes, o->seed, o->threads, context,
+                                   run.context_dim);
+    const char* kind = o->stochastic ? "sampled" : "greedy";
     double mean_length = 0;
     int time_limit_ends = 0;
     for (size_t i = 0; i < r.lengths.size(); ++i) {
@@ -199,6 +210,7 @@ void add_eval_command(CLI::App& app) {
       j["training_steps"] = run.steps;
       j["episodes"] = o->episodes;
       j["seed"] = o->seed;
+      j["actions"] = kind;
       if (context >= 0) {
         j["context"] = context;
         j["context_dim"] = run.context_dim;
@@ -222,10 +234,10 @@ void add_eval_command(CLI::App& app) {
     const std::string ctx =
         context >= 0 ? fmt::format(" context {} of {}", context, run.context_dim) : "";
     std::cout << fmt::format(
-        "{} {}{} ({} training steps) | {} greedy episodes | return mean {:.2f} "
+        "{} {}{} ({} training steps) | {} {} episodes | return mean {:.2f} "
         "(se {:.2f}) min {:.2f} max {:.2f} | length mean {:.1f}, {} of {} "
         "ended by the time limit\n",
-        env, run.options->algo, ctx, run.steps, o->episodes, r.mean, r.se, r.min, r.max,
+        env, run.options->algo, ctx, run.steps, o->episodes, kind, r.mean, r.se, r.min, r.max,
         mean_length, time_limit_ends, o->episodes);
   });
 }
