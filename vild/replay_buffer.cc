@@ -17,6 +17,8 @@ namespace vild {
 namespace {
 
 constexpr int64_t kFormatVersion = 1;
+// the row files of save_rows (meta: version, capacity, obs_dim, act_dim, ids, from, to)
+constexpr int64_t kRowsFormatVersion = 2;
 
 // copies rows [src_row, src_row + m) of a row-major array with `cols` columns into rows
 // [dst_row, dst_row + m) of `dst`, wrapping around at `capacity`
@@ -94,6 +96,7 @@ void ReplayBuffer::add(const float* obs, const float* act, const float* reward,
   if (store_ids_) copy_rows_wrapped(ids, skip, m, 1, ids_.data_ptr<int64_t>(), next_, capacity_);
   next_ = (next_ + m) % capacity_;
   size_ = std::min(capacity_, size_ + n);
+  added_ += n;
 }
 
 void ReplayBuffer::add_one(const float* obs, const float* act, float reward, const float* next_obs,
@@ -141,6 +144,7 @@ TransitionBatch ReplayBuffer::all() const {
 void ReplayBuffer::clear() {
   size_ = 0;
   next_ = 0;
+  added_ = 0;
 }
 
 std::string ReplayBuffer::rng_state() const {
@@ -226,6 +230,105 @@ void ReplayBuffer::load(const std::string& path) {
   set_rng_state(tensor_to_string(rng));
   size_ = size;
   next_ = next;
+  // logical indices consistent with the physical rows (row L at L mod capacity)
+  added_ = size < capacity_ ? size : capacity_ + next;
+}
+
+void ReplayBuffer::save_rows(const std::string& path, int64_t from) const {
+  VILD_CHECK(from >= added_ - size_ && from <= added_, "ReplayBuffer::save_rows: rows from ", from,
+             " asked, but the buffer holds rows ", added_ - size_, " .. ", added_ - 1,
+             " (pass a first row in that range; older rows were overwritten)");
+  const int64_t n = added_ - from, start = from % capacity_;
+  // logical rows [from, added_) are physical rows start, start + 1, ... wrapping at capacity
+  auto rows = [&](const at::Tensor& t) {
+    const int64_t first = std::min(n, capacity_ - start);
+    if (first == n) return t.narrow(0, start, n).clone();
+    return at::cat({t.narrow(0, start, first), t.narrow(0, 0, n - first)}, 0);
+  };
+  torch::serialize::OutputArchive ar;
+  ar.write("meta", at::tensor(std::vector<int64_t>{kRowsFormatVersion, capacity_, obs_dim_,
+                                                   act_dim_, store_ids_ ? 1 : 0, from, added_}));
+  ar.write("obs", rows(obs_));
+  ar.write("act", rows(act_));
+  ar.write("reward", rows(reward_));
+  ar.write("next_obs", rows(next_obs_));
+  ar.write("terminated", rows(terminated_));
+  ar.write("truncated", rows(truncated_));
+  if (store_ids_) ar.write("ids", rows(ids_));
+  save_checkpoint_file(ar, path, /*keep_previous=*/false);
+}
+
+void ReplayBuffer::load_rows(const std::vector<std::string>& paths, int64_t added) {
+  VILD_CHECK(added >= 0, "ReplayBuffer::load_rows: added must be >= 0, got ", added);
+  const int64_t size = std::min(capacity_, added);
+  int64_t expected_from = -1;  // where the next file must start (-1: the first file)
+  for (const std::string& path : paths) {
+    torch::serialize::InputArchive ar;
+    try {
+      load_checkpoint_file(ar, path);
+    } catch (const std::exception& e) {
+      throw Error(detail::concat("ReplayBuffer::load_rows: ", e.what(),
+                                 " (pass files written by ReplayBuffer::save_rows)"));
+    }
+    at::Tensor meta;
+    ar.read("meta", meta);
+    VILD_CHECK(meta.numel() == 7 && meta.scalar_type() == at::kLong &&
+                   meta.data_ptr<int64_t>()[0] == kRowsFormatVersion,
+               "ReplayBuffer::load_rows: '", path,
+               "' is not a file of ReplayBuffer::save_rows (no valid header)");
+    const int64_t* m = meta.data_ptr<int64_t>();
+    VILD_CHECK(
+        m[1] == capacity_ && m[2] == obs_dim_ && m[3] == act_dim_ && (m[4] != 0) == store_ids_,
+        "ReplayBuffer::load_rows: '", path, "' holds capacity ", m[1], ", obs_dim ", m[2],
+        ", act_dim ", m[3], m[4] != 0 ? " with ids" : " without ids",
+        " but this buffer has capacity ", capacity_, ", obs_dim ", obs_dim_, ", act_dim ", act_dim_,
+        store_ids_ ? " with ids" : " without ids",
+        " (construct the buffer as the run that wrote it)");
+    const int64_t from = m[5], to = m[6];
+    VILD_CHECK(expected_from < 0 || from == expected_from, "ReplayBuffer::load_rows: '", path,
+               "' holds rows ", from, " .. ", to - 1, " but the file before it ended at row ",
+               expected_from - 1, " (pass the files of one run, oldest first, none missing)");
+    VILD_CHECK(expected_from >= 0 || from <= added - size,
+               "ReplayBuffer::load_rows: the first "
+               "file '",
+               path, "' starts at row ", from, " but the buffer holds rows from ", added - size,
+               " on (a file with the older rows is missing)");
+    VILD_CHECK(0 <= from && from <= to && to <= added, "ReplayBuffer::load_rows: '", path,
+               "' holds rows ", from, " .. ", to - 1, ", outside the ", added,
+               " rows the checkpoint counts (a file of a later checkpoint?)");
+    const int64_t n = to - from;
+    auto read_rows = [&](const char* key, at::Tensor& dst) {
+      at::Tensor t;
+      ar.read(key, t);
+      VILD_CHECK(t.dim() >= 1 && t.size(0) == n && t.scalar_type() == dst.scalar_type() &&
+                     (dst.dim() == 1 || t.size(1) == dst.size(1)),
+                 "ReplayBuffer::load_rows: field '", key, "' in '", path, "' has shape ", t.sizes(),
+                 " but ", n, " rows like ", dst.sizes(), " were expected (corrupt file)");
+      // only the rows still stored at the end matter; later files overwrite older ones
+      const int64_t keep_from = std::max(from, added - size);
+      for (int64_t l = keep_from; l < to;) {
+        const int64_t p = l % capacity_, len = std::min(to - l, capacity_ - p);
+        dst.narrow(0, p, len).copy_(t.narrow(0, l - from, len));
+        l += len;
+      }
+    };
+    read_rows("obs", obs_);
+    read_rows("act", act_);
+    read_rows("reward", reward_);
+    read_rows("next_obs", next_obs_);
+    read_rows("terminated", terminated_);
+    read_rows("truncated", truncated_);
+    if (store_ids_) read_rows("ids", ids_);
+    expected_from = to;
+  }
+  VILD_CHECK(expected_from == added || (paths.empty() && added == 0),
+             "ReplayBuffer::load_rows: the files end at row ", expected_from - 1,
+             " but the "
+             "checkpoint counts ",
+             added, " rows (pass every file the checkpoint names)");
+  size_ = size;
+  next_ = added % capacity_;
+  added_ = added;
 }
 
 }  // namespace vild

@@ -4,11 +4,12 @@
 // trainers read the whole buffer in time order and clear it after each update.
 #pragma once
 
+#include <ATen/core/Tensor.h>
+
 #include <cstdint>
 #include <random>
 #include <string>
-
-#include <ATen/core/Tensor.h>
+#include <vector>
 
 #include "vild/transition.h"
 
@@ -46,11 +47,25 @@ class ReplayBuffer {
   void save(const std::string& path) const;
   void load(const std::string& path);
 
+  /// rows added since construction or the last clear() (the rows' logical indices 0, 1, ...;
+  /// row L sits at physical row L mod capacity)
+  int64_t added() const { return added_; }
+  /// incremental saves for a buffer that is only ever appended to (off-policy runs): writes the
+  /// rows with logical indices [from, added()) to `path` (atomically, with a checksum); `from`
+  /// must not be older than the oldest row still stored (added() - size())
+  void save_rows(const std::string& path, int64_t from) const;
+  /// rebuilds the buffer from files of save_rows, oldest first, each starting where the one
+  /// before it ended, the first at or before the oldest row still stored: exactly the buffer
+  /// (contents, position) that had `added` rows when the last file was written. The sampler's
+  /// state is not in these files (set_rng_state).
+  void load_rows(const std::vector<std::string>& paths, int64_t added);
+
  private:
   int64_t capacity_;
   int obs_dim_, act_dim_;
   bool store_ids_;
   int64_t size_ = 0, next_ = 0;  // rows stored, next write position
+  int64_t added_ = 0;            // rows added since construction or clear()
   at::Tensor obs_, act_, reward_, next_obs_, terminated_, truncated_, ids_;
   std::mt19937_64 gen_{0};
 };

@@ -114,9 +114,18 @@ struct TrainLoop::Impl : RunBody {
   std::vector<std::string> learner_columns;
   int64_t episodes = 0, updates = 0;
   std::vector<double> recent_returns;  // training episodes since the last evaluation
-  std::string buffer_file;             // the buffer file the latest checkpoint refers to
-  /// the buffer file of the checkpoint before it ("" = not known: after a resume)
-  std::string previous_buffer_file;
+  /// the buffer files the latest checkpoint refers to: on-policy one whole-buffer file
+  /// (ReplayBuffer::save); off-policy the row files of ReplayBuffer::save_rows, oldest first, each
+  /// checkpoint adding one with the rows since the last (a 1M-row Humanoid buffer is 3.1 GB:
+  /// written whole at every checkpoint, it cost about 12% of the run, docs/training.md)
+  std::vector<std::string> buffer_files;
+  std::vector<int64_t> buffer_file_ends;  // off-policy: the row each file ends at (exclusive)
+  /// the buffer files of the checkpoint before it (not known right after a resume)
+  std::vector<std::string> previous_buffer_files;
+  bool previous_buffer_files_known = false;
+  /// off-policy, resumed from a checkpoint of one whole-buffer file: that file, which the latest
+  /// checkpoint refers to until the next one is committed
+  std::string whole_buffer_file;
   std::unique_ptr<RunLoop> loop;
 
   Impl(TrainConfig c, RlTrainer& t, RewardLearner* l, RunDir r)
@@ -396,11 +405,35 @@ struct TrainLoop::Impl : RunBody {
   void save(torch::serialize::OutputArchive& ar, nlohmann::json& state, const std::string& dir,
             int64_t step) override {
     const bool keep_buffer = trainer.on_policy() || cfg.save_buffer;
-    const std::string old_buffer = buffer_file, older_buffer = previous_buffer_file;
-    if (keep_buffer) {
-      buffer_file = fmt::format("buffer_{}.pt", step);
-      const std::string path = dir + "/" + buffer_file;
-      buffer->save(path);  // atomic (vild/atomic_file.h)
+    std::vector<std::string> old_files = buffer_files;
+    if (!whole_buffer_file.empty()) old_files.push_back(whole_buffer_file);
+    whole_buffer_file.clear();
+    const std::vector<std::string> older_files = previous_buffer_files;
+    const bool older_known = previous_buffer_files_known;
+    if (keep_buffer && trainer.on_policy()) {
+      buffer_files = {fmt::format("buffer_{}.pt", step)};
+      buffer->save(dir + "/" + buffer_files[0]);  // atomic (vild/atomic_file.h)
+    } else if (keep_buffer) {
+      // the rows since the last file (after a resume from a whole-buffer file: every stored row)
+      const int64_t to = buffer->added();
+      // (more rows than the capacity since the last file: from the oldest stored row; every
+      // earlier file is then dropped below)
+      const int64_t oldest = to - buffer->size();
+      const int64_t from =
+          buffer_file_ends.empty() ? oldest : std::max(buffer_file_ends.back(), oldest);
+      if (to > from) {
+        buffer_files.push_back(fmt::format("buffer_{}_{}.pt", from, to));
+        buffer_file_ends.push_back(to);
+        buffer->save_rows(dir + "/" + buffer_files.back(), from);  // atomic, checksummed
+      }
+      // files whose rows have all been overwritten are no longer needed
+      size_t drop = 0;
+      while (drop < buffer_file_ends.size() && buffer_file_ends[drop] <= to - buffer->capacity())
+        ++drop;
+      buffer_files.erase(buffer_files.begin(),
+                         buffer_files.begin() + static_cast<std::ptrdiff_t>(drop));
+      buffer_file_ends.erase(buffer_file_ends.begin(),
+                             buffer_file_ends.begin() + static_cast<std::ptrdiff_t>(drop));
     }
     torch::serialize::OutputArchive tr;
     trainer.save(tr);
@@ -426,18 +459,29 @@ struct TrainLoop::Impl : RunBody {
     EnvBodyState b;
     b.env_id = cfg.env_id, b.algo = trainer.name(), b.method = cfg.method;
     b.num_envs = cfg.num_envs, b.episodes = episodes, b.updates = updates;
-    b.buffer_file = buffer_file, b.pool_state = pool->save_state();
+    b.buffer_file = trainer.on_policy() && !buffer_files.empty() ? buffer_files[0] : "";
+    b.pool_state = pool->save_state();
     b.random_actions = random_actions.to_string(), b.buffer_rng = buffer->rng_state();
     b.recent_returns = recent_returns;
     state.update(nlohmann::json(b));
+    if (!trainer.on_policy() && keep_buffer) {
+      state["buffer_row_files"] = buffer_files;
+      state["buffer_row_file_ends"] = buffer_file_ends;
+      state["buffer_rows_added"] = buffer->added();
+    }
     contexts->save(state);
-    // the latest and the previous checkpoint's buffers stay (a corrupt latest falls back)
-    // this runs before the checkpoint file is committed: until it is, latest.pt and previous.pt
-    // still refer to old_buffer and older_buffer, so those stay too (a kill in between must leave
-    // both checkpoints usable); with the older one unknown (just resumed) nothing is removed
-    previous_buffer_file = old_buffer;
-    if (keep_buffer && !older_buffer.empty())
-      remove_files_except(dir, "buffer_", {buffer_file, old_buffer, older_buffer});
+    // the latest and the previous checkpoint's buffer files stay (a corrupt latest falls back).
+    // This runs before the checkpoint file is committed: until it is, latest.pt and previous.pt
+    // still refer to old_files and older_files, so those stay too (a kill in between must leave
+    // both checkpoints usable); with the older ones unknown (just resumed) nothing is removed
+    previous_buffer_files = old_files;
+    previous_buffer_files_known = true;
+    if (keep_buffer && older_known) {
+      std::vector<std::string> keep = buffer_files;
+      keep.insert(keep.end(), old_files.begin(), old_files.end());
+      keep.insert(keep.end(), older_files.begin(), older_files.end());
+      remove_files_except(dir, "buffer_", keep);
+    }
   }
 
   void load(torch::serialize::InputArchive& ar, const nlohmann::json& state,
@@ -451,10 +495,29 @@ struct TrainLoop::Impl : RunBody {
       ar.read("learner", lr);
       learner->load(lr);
     }
-    episodes = b.episodes, updates = b.updates, buffer_file = b.buffer_file;
+    episodes = b.episodes, updates = b.updates;
     pool->load_state(b.pool_state);
     random_actions.from_string(b.random_actions);
-    if (!buffer_file.empty()) buffer->load(dir + "/" + buffer_file);
+    buffer_files.clear(), buffer_file_ends.clear();
+    if (state.contains("buffer_row_files")) {
+      buffer_files = state.at("buffer_row_files").get<std::vector<std::string>>();
+      buffer_file_ends = state.at("buffer_row_file_ends").get<std::vector<int64_t>>();
+      VILD_CHECK(buffer_files.size() == buffer_file_ends.size(), "checkpoint in '", dir,
+                 "': ", buffer_files.size(), " replay-buffer files but ", buffer_file_ends.size(),
+                 " row counts (a corrupt checkpoint: resume from previous.pt)");
+      std::vector<std::string> paths;
+      for (const auto& f : buffer_files) paths.push_back(dir + "/" + f);
+      buffer->load_rows(paths, state.at("buffer_rows_added").get<int64_t>());
+    } else if (!b.buffer_file.empty()) {
+      // a whole-buffer file (on-policy runs, and off-policy checkpoints before the row files)
+      buffer->load(dir + "/" + b.buffer_file);
+      if (trainer.on_policy())
+        buffer_files = {b.buffer_file};
+      else
+        whole_buffer_file = b.buffer_file;  // the next save writes every stored row
+    }
+    previous_buffer_files.clear();
+    previous_buffer_files_known = false;
     buffer->set_rng_state(b.buffer_rng);
     recent_returns = b.recent_returns;
     contexts->load(state, dir + "/latest.pt");

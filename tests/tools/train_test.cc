@@ -2,6 +2,7 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -96,11 +97,11 @@ TEST(Train, WritesRunDirectoryFiles) {
             js.at("returns"));
 }
 
-TEST(Train, ResumeAfterSigkillContinuesExactly) {
-  const std::string ref = fresh_dir("ref"), cut = fresh_dir("cut");
-  ASSERT_EQ(run_vild(std::string(kSmallSac) + " --out " + ref).exit_code, 0);
-  // start the same run and kill it once it has written a checkpoint past the first third
-  const std::string cmd = std::string(VILD_BUILD_DIR) + "/vild " + kSmallSac + " --out " + cut;
+// starts `vild <args> --out <cut>`, SIGKILLs it once it has a checkpoint and `min_rows` rows of
+// progress.csv, resumes it, and checks that it ended as the uninterrupted run in `ref` did
+void expect_exact_resume_after_sigkill(const std::string& args, const std::string& ref,
+                                       const std::string& cut, size_t min_rows) {
+  const std::string cmd = std::string(VILD_BUILD_DIR) + "/vild " + args + " --out " + cut;
   const pid_t pid = fork();
   ASSERT_GE(pid, 0);
   if (pid == 0) {
@@ -115,7 +116,7 @@ TEST(Train, ResumeAfterSigkillContinuesExactly) {
   while (!killed && !exited && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
     if (file_exists(rd.latest_checkpoint()) && file_exists(rd.progress_csv()) &&
-        deterministic_rows(rd.progress_csv()).size() >= 4) {
+        deterministic_rows(rd.progress_csv()).size() >= min_rows) {
       kill(pid, SIGKILL);
       killed = true;
     } else {
@@ -138,6 +139,36 @@ TEST(Train, ResumeAfterSigkillContinuesExactly) {
   EXPECT_EQ(resumed, deterministic_rows(RunDir{ref}.progress_csv()));
   EXPECT_EQ(read_json_file(rd.summary_json()).at("final_score").get<double>(),
             read_json_file(RunDir{ref}.summary_json()).at("final_score").get<double>());
+}
+
+TEST(Train, ResumeAfterSigkillContinuesExactly) {
+  const std::string ref = fresh_dir("ref"), cut = fresh_dir("cut");
+  ASSERT_EQ(run_vild(std::string(kSmallSac) + " --out " + ref).exit_code, 0);
+  // killed once it has written a checkpoint past the first third
+  expect_exact_resume_after_sigkill(kSmallSac, ref, cut, 4);
+}
+
+// the replay buffer goes into checkpoints as row files, each with the rows since the last one;
+// a buffer that wraps around (capacity 1100 of 3000 steps) resumes exactly, and the files whose
+// rows were all overwritten are removed
+TEST(Train, ReplayBufferRowFilesResumeExactlyAcrossWrapArounds) {
+  const std::string args = std::string(kSmallSac) + " --replay-capacity 1100";
+  const std::string ref = fresh_dir("rows_ref"), cut = fresh_dir("rows_cut");
+  ASSERT_EQ(run_vild(args + " --out " + ref).exit_code, 0);
+  std::vector<std::string> files;
+  for (const auto& e : fs::directory_iterator(fs::path(ref) / "checkpoints")) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("buffer_", 0) == 0) files.push_back(name);
+  }
+  std::sort(files.begin(), files.end());
+  // checkpoints every 500 steps, each writing the rows since the one before. The last (3000 rows,
+  // 1900 of them overwritten) needs the files from row 1500 on, the one before it (2500) those
+  // from 1000 on, and the 2000 one (previous.pt while the last was written) those from 500 on;
+  // the file of rows 0-499 was removed
+  EXPECT_EQ(files, (std::vector<std::string>{"buffer_1000_1500.pt", "buffer_1500_2000.pt",
+                                             "buffer_2000_2500.pt", "buffer_2500_3000.pt",
+                                             "buffer_500_1000.pt"}));
+  expect_exact_resume_after_sigkill(args, ref, cut, 5);
 }
 
 TEST(Train, OnPolicyResumeContinuesExactly) {

@@ -181,5 +181,124 @@ TEST(ReplayBufferTest, LoadRejectsMismatchedBuffers) {
   std::filesystem::remove(path);
 }
 
+// ---- incremental row files (off-policy checkpoints) ----
+
+// the physical layout, the write position and every field of two buffers are equal
+void expect_same_buffer(ReplayBuffer& a, ReplayBuffer& b) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.added(), b.added());
+  TransitionBatch x = a.all(), y = b.all();
+  EXPECT_TRUE(at::equal(x.obs, y.obs));
+  EXPECT_TRUE(at::equal(x.act, y.act));
+  EXPECT_TRUE(at::equal(x.reward, y.reward));
+  EXPECT_TRUE(at::equal(x.next_obs, y.next_obs));
+  EXPECT_TRUE(at::equal(x.terminated, y.terminated));
+  EXPECT_TRUE(at::equal(x.truncated, y.truncated));
+  if (a.stores_ids()) {
+    EXPECT_TRUE(at::equal(x.ids, y.ids));
+  }
+  // the same physical rows: seeded samples agree, and the next write lands in the same slot
+  a.seed(5), b.seed(5);
+  EXPECT_TRUE(at::equal(a.sample(40).obs, b.sample(40).obs));
+  add_rows(a, 900, 1, a.stores_ids());
+  add_rows(b, 900, 1, b.stores_ids());
+  EXPECT_TRUE(at::equal(a.all().obs, b.all().obs));
+}
+
+TEST(ReplayBufferTest, RowFilesRebuildTheBufferAcrossWrapArounds) {
+  // capacity 8; files after 3, 7, 13 (wrapped), 14, 19 and 27 rows
+  ReplayBuffer a(8, 2, 1, true);
+  std::vector<std::string> files;
+  int64_t saved = 0, next_row = 0;
+  for (int64_t n : {3, 4, 6, 1, 5, 8}) {
+    add_rows(a, next_row, n, true);
+    next_row += n;
+    files.push_back(temp_path("vild_rb_rows_" + std::to_string(saved) + ".pt"));
+    a.save_rows(files.back(), saved);
+    saved = a.added();
+    EXPECT_EQ(a.added(), next_row);
+    // the files so far rebuild the buffer as it was when the last one was written
+    ReplayBuffer b(8, 2, 1, true), c(8, 2, 1, true);
+    b.load_rows(files, a.added());
+    add_rows(c, 0, next_row, true);
+    expect_same_buffer(b, c);
+  }
+  // files whose rows were all overwritten may be left out: after 27 rows, rows 19..26 are stored
+  for (size_t first : {4, 5}) {
+    ReplayBuffer b(8, 2, 1, true), c(8, 2, 1, true);
+    b.load_rows({files.begin() + static_cast<std::ptrdiff_t>(first), files.end()}, 27);
+    add_rows(c, 0, 27, true);
+    expect_same_buffer(b, c);
+  }
+  // more rows than the capacity since the last file: one file from the oldest stored row
+  add_rows(a, 27, 9, true);
+  files.push_back(temp_path("vild_rb_rows_gap.pt"));
+  a.save_rows(files.back(), a.added() - a.size());
+  ReplayBuffer b(8, 2, 1, true), c(8, 2, 1, true);
+  b.load_rows({files.back()}, 36);
+  add_rows(c, 0, 36, true);
+  expect_same_buffer(b, c);
+  for (const auto& f : files) std::filesystem::remove(f);
+}
+
+TEST(ReplayBufferTest, RowFilesRejectGapsOverlapsAndMismatches) {
+  const std::string f0 = temp_path("vild_rb_gap0.pt"), f1 = temp_path("vild_rb_gap1.pt"),
+                    f2 = temp_path("vild_rb_gap2.pt");
+  ReplayBuffer a(8, 2, 1);
+  add_rows(a, 0, 3);
+  a.save_rows(f0, 0);  // rows 0..2
+  add_rows(a, 3, 3);
+  a.save_rows(f1, 3);  // rows 3..5
+  a.save_rows(f2, 1);  // rows 1..5
+  auto message = [](auto&& fn) {
+    try {
+      fn();
+    } catch (const vild::Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  ReplayBuffer b(8, 2, 1);
+  // a missing file in the middle, the first file missing, files out of order, a wrong count
+  EXPECT_NE(message([&] { b.load_rows({f1}, 6); }).find("older rows is missing"),
+            std::string::npos);
+  EXPECT_NE(message([&] { b.load_rows({f0, f0}, 6); }).find("none missing"), std::string::npos);
+  EXPECT_NE(message([&] { b.load_rows({f0, f2}, 6); }).find("none missing"), std::string::npos);
+  EXPECT_NE(message([&] { b.load_rows({f0}, 6); }).find("every file the checkpoint names"),
+            std::string::npos);
+  EXPECT_NE(message([&] { b.load_rows({f0, f1}, 5); }).find("later checkpoint"), std::string::npos);
+  b.load_rows({f0, f1}, 6);
+  EXPECT_EQ(b.size(), 6);
+  // another buffer's shape, a whole-buffer file, rows already overwritten
+  ReplayBuffer wrong(8, 3, 1);
+  EXPECT_NE(message([&] { wrong.load_rows({f0, f1}, 6); }).find("obs_dim 2"), std::string::npos);
+  a.save(f2);
+  EXPECT_NE(message([&] { b.load_rows({f2}, 6); }).find("not a file of"), std::string::npos);
+  add_rows(a, 6, 10);
+  EXPECT_NE(message([&] { a.save_rows(f2, 3); }).find("overwritten"), std::string::npos);
+  for (const auto& f : {f0, f1, f2}) std::filesystem::remove(f);
+}
+
+// a run resumed from a checkpoint of one whole-buffer file (older builds) goes on with row files:
+// its next file holds every stored row and rebuilds the same buffer
+TEST(ReplayBufferTest, RowFilesContinueABufferLoadedFromAWholeBufferFile) {
+  const std::string whole = temp_path("vild_rb_whole.pt"), rows = temp_path("vild_rb_whole_rows.pt");
+  for (int64_t n : {5, 8, 13}) {  // not full, exactly full, wrapped
+    ReplayBuffer a(8, 2, 1);
+    add_rows(a, 0, n);
+    a.save(whole);
+    ReplayBuffer b(8, 2, 1);
+    b.load(whole);
+    add_rows(a, 100, 2);
+    add_rows(b, 100, 2);
+    b.save_rows(rows, b.added() - b.size());
+    ReplayBuffer c(8, 2, 1);
+    c.load_rows({rows}, b.added());
+    expect_same_buffer(c, a);
+  }
+  std::filesystem::remove(whole);
+  std::filesystem::remove(rows);
+}
+
 }  // namespace
 }  // namespace vild
