@@ -56,7 +56,46 @@ std::string tensor_to_string(const at::Tensor& t) {
                      static_cast<size_t>(c.numel()));
 }
 
+// opens a file of ReplayBuffer::save or save_rows and returns its 7-entry header; `who` names the
+// caller and `writer` the function that writes such files, for the errors
+std::vector<int64_t> open_buffer_file(torch::serialize::InputArchive& ar, const std::string& path,
+                                      const char* who, const char* writer) {
+  try {
+    load_checkpoint_file(ar, path);
+  } catch (const std::exception& e) {
+    throw Error(detail::concat(who, ": ", e.what(), " (pass a file written by ", writer, ")"));
+  }
+  at::Tensor meta;
+  ar.read("meta", meta);
+  VILD_CHECK(meta.numel() == 7 && meta.scalar_type() == at::kLong, who, ": '", path,
+             "' has no valid header (not a file of ", writer, ")");
+  return std::vector<int64_t>(meta.data_ptr<int64_t>(), meta.data_ptr<int64_t>() + 7);
+}
+
+// reads field `key` of a buffer file and checks it holds `rows` rows shaped like `dst`'s
+at::Tensor read_field(torch::serialize::InputArchive& ar, const char* key, const at::Tensor& dst,
+                      int64_t rows, const char* who, const std::string& path) {
+  at::Tensor t;
+  ar.read(key, t);
+  VILD_CHECK(t.dim() >= 1 && t.size(0) == rows && t.scalar_type() == dst.scalar_type() &&
+                 (dst.dim() == 1 || t.size(1) == dst.size(1)),
+             who, ": field '", key, "' in '", path, "' has shape ", t.sizes(), " but ", rows,
+             " rows like ", dst.sizes(), " were expected (corrupt file)");
+  return t;
+}
+
 }  // namespace
+
+template <typename Self, typename Fn>
+void ReplayBuffer::for_each_field(Self& self, Fn&& fn) {
+  fn("obs", self.obs_);
+  fn("act", self.act_);
+  fn("reward", self.reward_);
+  fn("next_obs", self.next_obs_);
+  fn("terminated", self.terminated_);
+  fn("truncated", self.truncated_);
+  if (self.store_ids_) fn("ids", self.ids_);
+}
 
 ReplayBuffer::ReplayBuffer(int64_t capacity, int obs_dim, int act_dim, bool store_ids)
     : capacity_(capacity), obs_dim_(obs_dim), act_dim_(act_dim), store_ids_(store_ids) {
@@ -168,13 +207,7 @@ void ReplayBuffer::save(const std::string& path) const {
                                                    store_ids_ ? 1 : 0, size_, next_}));
   // physical rows [0, size_) and the write position, so that sampling resumes identically
   auto rows = [&](const at::Tensor& t) { return t.narrow(0, 0, size_).clone(); };
-  ar.write("obs", rows(obs_));
-  ar.write("act", rows(act_));
-  ar.write("reward", rows(reward_));
-  ar.write("next_obs", rows(next_obs_));
-  ar.write("terminated", rows(terminated_));
-  ar.write("truncated", rows(truncated_));
-  if (store_ids_) ar.write("ids", rows(ids_));
+  for_each_field(*this, [&](const char* name, const at::Tensor& t) { ar.write(name, rows(t)); });
   ar.write("rng", string_to_tensor(rng_state()));
   // written atomically with a checksum: a crash leaves either the old file or the new one
   save_checkpoint_file(ar, path, /*keep_previous=*/false);
@@ -182,17 +215,8 @@ void ReplayBuffer::save(const std::string& path) const {
 
 void ReplayBuffer::load(const std::string& path) {
   torch::serialize::InputArchive ar;
-  try {
-    load_checkpoint_file(ar, path);
-  } catch (const std::exception& e) {
-    throw Error(detail::concat("ReplayBuffer::load: ", e.what(),
-                               " (pass a file written by ReplayBuffer::save)"));
-  }
-  at::Tensor meta;
-  ar.read("meta", meta);
-  VILD_CHECK(meta.numel() == 7 && meta.scalar_type() == at::kLong, "ReplayBuffer::load: '", path,
-             "' has no valid header (not a replay buffer file)");
-  const int64_t* m = meta.data_ptr<int64_t>();
+  const std::vector<int64_t> m =
+      open_buffer_file(ar, path, "ReplayBuffer::load", "ReplayBuffer::save");
   VILD_CHECK(m[0] == kFormatVersion, "ReplayBuffer::load: '", path, "' has format version ", m[0],
              " but this build reads version ", kFormatVersion, " (re-save the buffer)");
   VILD_CHECK(m[2] == obs_dim_ && m[3] == act_dim_, "ReplayBuffer::load: '", path,
@@ -210,21 +234,10 @@ void ReplayBuffer::load(const std::string& path) {
              "ReplayBuffer::load: '", path, "' has an invalid position (size ", size, ", next ",
              next, ", capacity ", capacity_, ")");
   auto read_rows = [&](const char* key, at::Tensor& dst) {
-    at::Tensor t;
-    ar.read(key, t);
-    VILD_CHECK(t.dim() >= 1 && t.size(0) == size && t.scalar_type() == dst.scalar_type() &&
-                   (dst.dim() == 1 || t.size(1) == dst.size(1)),
-               "ReplayBuffer::load: field '", key, "' in '", path, "' has shape ", t.sizes(),
-               " but ", size, " rows like ", dst.sizes(), " were expected (corrupt file)");
+    const at::Tensor t = read_field(ar, key, dst, size, "ReplayBuffer::load", path);
     if (size > 0) dst.narrow(0, 0, size).copy_(t);
   };
-  read_rows("obs", obs_);
-  read_rows("act", act_);
-  read_rows("reward", reward_);
-  read_rows("next_obs", next_obs_);
-  read_rows("terminated", terminated_);
-  read_rows("truncated", truncated_);
-  if (store_ids_) read_rows("ids", ids_);
+  for_each_field(*this, read_rows);
   at::Tensor rng;
   ar.read("rng", rng);
   set_rng_state(tensor_to_string(rng));
@@ -248,13 +261,7 @@ void ReplayBuffer::save_rows(const std::string& path, int64_t from) const {
   torch::serialize::OutputArchive ar;
   ar.write("meta", at::tensor(std::vector<int64_t>{kRowsFormatVersion, capacity_, obs_dim_,
                                                    act_dim_, store_ids_ ? 1 : 0, from, added_}));
-  ar.write("obs", rows(obs_));
-  ar.write("act", rows(act_));
-  ar.write("reward", rows(reward_));
-  ar.write("next_obs", rows(next_obs_));
-  ar.write("terminated", rows(terminated_));
-  ar.write("truncated", rows(truncated_));
-  if (store_ids_) ar.write("ids", rows(ids_));
+  for_each_field(*this, [&](const char* name, const at::Tensor& t) { ar.write(name, rows(t)); });
   save_checkpoint_file(ar, path, /*keep_previous=*/false);
 }
 
@@ -264,19 +271,11 @@ void ReplayBuffer::load_rows(const std::vector<std::string>& paths, int64_t adde
   int64_t expected_from = -1;  // where the next file must start (-1: the first file)
   for (const std::string& path : paths) {
     torch::serialize::InputArchive ar;
-    try {
-      load_checkpoint_file(ar, path);
-    } catch (const std::exception& e) {
-      throw Error(detail::concat("ReplayBuffer::load_rows: ", e.what(),
-                                 " (pass files written by ReplayBuffer::save_rows)"));
-    }
-    at::Tensor meta;
-    ar.read("meta", meta);
-    VILD_CHECK(meta.numel() == 7 && meta.scalar_type() == at::kLong &&
-                   meta.data_ptr<int64_t>()[0] == kRowsFormatVersion,
-               "ReplayBuffer::load_rows: '", path,
-               "' is not a file of ReplayBuffer::save_rows (no valid header)");
-    const int64_t* m = meta.data_ptr<int64_t>();
+    const std::vector<int64_t> m =
+        open_buffer_file(ar, path, "ReplayBuffer::load_rows", "ReplayBuffer::save_rows");
+    VILD_CHECK(m[0] == kRowsFormatVersion, "ReplayBuffer::load_rows: '", path,
+               "' is not a file of ReplayBuffer::save_rows (format version ", m[0], ", expected ",
+               kRowsFormatVersion, ")");
     VILD_CHECK(
         m[1] == capacity_ && m[2] == obs_dim_ && m[3] == act_dim_ && (m[4] != 0) == store_ids_,
         "ReplayBuffer::load_rows: '", path, "' holds capacity ", m[1], ", obs_dim ", m[2],
@@ -298,12 +297,7 @@ void ReplayBuffer::load_rows(const std::vector<std::string>& paths, int64_t adde
                " rows the checkpoint counts (a file of a later checkpoint?)");
     const int64_t n = to - from;
     auto read_rows = [&](const char* key, at::Tensor& dst) {
-      at::Tensor t;
-      ar.read(key, t);
-      VILD_CHECK(t.dim() >= 1 && t.size(0) == n && t.scalar_type() == dst.scalar_type() &&
-                     (dst.dim() == 1 || t.size(1) == dst.size(1)),
-                 "ReplayBuffer::load_rows: field '", key, "' in '", path, "' has shape ", t.sizes(),
-                 " but ", n, " rows like ", dst.sizes(), " were expected (corrupt file)");
+      const at::Tensor t = read_field(ar, key, dst, n, "ReplayBuffer::load_rows", path);
       // only the rows still stored at the end matter; later files overwrite older ones
       const int64_t keep_from = std::max(from, added - size);
       for (int64_t l = keep_from; l < to;) {
@@ -312,13 +306,7 @@ void ReplayBuffer::load_rows(const std::vector<std::string>& paths, int64_t adde
         l += len;
       }
     };
-    read_rows("obs", obs_);
-    read_rows("act", act_);
-    read_rows("reward", reward_);
-    read_rows("next_obs", next_obs_);
-    read_rows("terminated", terminated_);
-    read_rows("truncated", truncated_);
-    if (store_ids_) read_rows("ids", ids_);
+    for_each_field(*this, read_rows);
     expected_from = to;
   }
   VILD_CHECK(expected_from == added || (paths.empty() && added == 0),

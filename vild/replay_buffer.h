@@ -61,6 +61,11 @@ class ReplayBuffer {
   void load_rows(const std::vector<std::string>& paths, int64_t added);
 
  private:
+  /// calls fn(name, field) for each stored field of `self` (a ReplayBuffer, const or not), in the
+  /// files' order, ids when stored: the one field list of save, load, save_rows and load_rows
+  template <typename Self, typename Fn>
+  static void for_each_field(Self& self, Fn&& fn);
+
   int64_t capacity_;
   int obs_dim_, act_dim_;
   bool store_ids_;

@@ -138,6 +138,28 @@ TEST(ReplayBufferTest, SampleIsUniformAndSeeded) {
 
 // ---- save / load ----
 
+// the physical layout, the write position and every field of two buffers are equal
+void expect_same_buffer(ReplayBuffer& a, ReplayBuffer& b) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.added(), b.added());
+  TransitionBatch x = a.all(), y = b.all();
+  EXPECT_TRUE(at::equal(x.obs, y.obs));
+  EXPECT_TRUE(at::equal(x.act, y.act));
+  EXPECT_TRUE(at::equal(x.reward, y.reward));
+  EXPECT_TRUE(at::equal(x.next_obs, y.next_obs));
+  EXPECT_TRUE(at::equal(x.terminated, y.terminated));
+  EXPECT_TRUE(at::equal(x.truncated, y.truncated));
+  if (a.stores_ids()) {
+    EXPECT_TRUE(at::equal(x.ids, y.ids));
+  }
+  // the same physical rows: seeded samples agree, and the next write lands in the same slot
+  a.seed(5), b.seed(5);
+  EXPECT_TRUE(at::equal(a.sample(40).obs, b.sample(40).obs));
+  add_rows(a, 900, 1, a.stores_ids());
+  add_rows(b, 900, 1, b.stores_ids());
+  EXPECT_TRUE(at::equal(a.all().obs, b.all().obs));
+}
+
 TEST(ReplayBufferTest, SaveLoadRoundTripRestoresContentsPositionAndSampler) {
   const std::string path = temp_path("vild_rb_roundtrip.pt");
   ReplayBuffer a(8, 2, 1, true);
@@ -148,18 +170,9 @@ TEST(ReplayBufferTest, SaveLoadRoundTripRestoresContentsPositionAndSampler) {
   EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
   ReplayBuffer b(8, 2, 1, true);
   b.load(path);
-  EXPECT_EQ(b.size(), a.size());
-  TransitionBatch x = a.all(), y = b.all();
-  EXPECT_TRUE(at::equal(x.obs, y.obs));
-  EXPECT_TRUE(at::equal(x.next_obs, y.next_obs));
-  EXPECT_TRUE(at::equal(x.terminated, y.terminated));
-  EXPECT_TRUE(at::equal(x.truncated, y.truncated));
-  EXPECT_TRUE(at::equal(x.ids, y.ids));
+  // the sampler's stream too: the next draws agree (expect_same_buffer then reseeds both)
   EXPECT_TRUE(at::equal(a.sample(20).obs, b.sample(20).obs));
-  // the next write lands in the same slot
-  add_rows(a, 50, 1, true);
-  add_rows(b, 50, 1, true);
-  EXPECT_TRUE(at::equal(a.all().obs, b.all().obs));
+  expect_same_buffer(a, b);
   std::filesystem::remove(path);
 }
 
@@ -182,28 +195,6 @@ TEST(ReplayBufferTest, LoadRejectsMismatchedBuffers) {
 }
 
 // ---- incremental row files (off-policy checkpoints) ----
-
-// the physical layout, the write position and every field of two buffers are equal
-void expect_same_buffer(ReplayBuffer& a, ReplayBuffer& b) {
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(a.added(), b.added());
-  TransitionBatch x = a.all(), y = b.all();
-  EXPECT_TRUE(at::equal(x.obs, y.obs));
-  EXPECT_TRUE(at::equal(x.act, y.act));
-  EXPECT_TRUE(at::equal(x.reward, y.reward));
-  EXPECT_TRUE(at::equal(x.next_obs, y.next_obs));
-  EXPECT_TRUE(at::equal(x.terminated, y.terminated));
-  EXPECT_TRUE(at::equal(x.truncated, y.truncated));
-  if (a.stores_ids()) {
-    EXPECT_TRUE(at::equal(x.ids, y.ids));
-  }
-  // the same physical rows: seeded samples agree, and the next write lands in the same slot
-  a.seed(5), b.seed(5);
-  EXPECT_TRUE(at::equal(a.sample(40).obs, b.sample(40).obs));
-  add_rows(a, 900, 1, a.stores_ids());
-  add_rows(b, 900, 1, b.stores_ids());
-  EXPECT_TRUE(at::equal(a.all().obs, b.all().obs));
-}
 
 TEST(ReplayBufferTest, RowFilesRebuildTheBufferAcrossWrapArounds) {
   // capacity 8; files after 3, 7, 13 (wrapped), 14, 19 and 27 rows
