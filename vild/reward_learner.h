@@ -34,6 +34,13 @@ class RewardLearner {
   /// one reward update against agent data (on-policy: the whole batch; off-policy: the SAC
   /// minibatch); total_step drives schedules such as VILD's q_step
   virtual Metrics update(const TransitionBatch& agent, RlTrainer& trainer, int64_t total_step) = 0;
+  /// optional, off-policy: the first part of the next update(), one that reads neither its
+  /// agent batch nor the RL trainer (but its entropy_coef()) and changes nothing the trainer's
+  /// update reads (VILD: the first q_psi and omega steps). The train loop calls it while the
+  /// trainer's update of the last batch runs (RlTrainer::start_update_on); the next update()
+  /// then goes on from there. Bit for bit the results of update() alone, and a checkpoint taken
+  /// in between keeps the prepared part (save/load).
+  virtual void prepare_next_update(RlTrainer& /*trainer*/) {}
   /// the learned reward the RL trainer is fed
   virtual RewardFunction& reward_function() = 0;
   /// optional perturbation of the executed actions [N, act_dim] in place (VILD's Sigma_k)

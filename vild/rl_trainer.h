@@ -4,6 +4,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 
 #include <ATen/core/Tensor.h>
 
@@ -20,6 +21,33 @@ class InputArchive;
 namespace vild {
 
 class TaskPool;
+
+/// the rest of an update that RlTrainer::start_update_on has started (maybe running on the
+/// trainer's update threads): finish() waits for it and returns the update's metrics. One that
+/// is never finished is waited for when it goes (its error, if any, is then dropped).
+class PendingUpdate {
+ public:
+  explicit PendingUpdate(std::function<Metrics()> rest) : rest_(std::move(rest)) {}
+  PendingUpdate(PendingUpdate&& other) noexcept : rest_(std::exchange(other.rest_, nullptr)) {}
+  PendingUpdate(const PendingUpdate&) = delete;
+  PendingUpdate& operator=(const PendingUpdate&) = delete;
+  PendingUpdate& operator=(PendingUpdate&&) = delete;
+  ~PendingUpdate() {
+    if (!rest_) return;
+    try {
+      rest_();
+    } catch (...) {
+    }
+  }
+  Metrics finish() {
+    VILD_CHECK(rest_ != nullptr, "PendingUpdate::finish: the update was already finished");
+    const std::function<Metrics()> rest = std::exchange(rest_, nullptr);
+    return rest();
+  }
+
+ private:
+  std::function<Metrics()> rest_;
+};
 
 /// How a trainer wants its data. Actions live in the policy's normalised space: the loop
 /// multiplies them by the env's |act_high| (symmetric bounds) before stepping, as the reference's
@@ -52,6 +80,18 @@ class RlTrainer {
   /// minibatch the reward learner has just used, as the reference does, spec §2.4 step 7)
   virtual Metrics update_on(const TransitionBatch& /*batch*/, RewardFunction& /*reward*/) {
     throw Error(name() + ": update_on(batch) is for off-policy trainers");
+  }
+
+  /// off-policy: update_on(batch, reward) in two parts. The first runs here and ends with the
+  /// trainer's entropy_coef() at its new value; the rest may run on the update threads until
+  /// the returned PendingUpdate's finish(). Meanwhile the caller may read entropy_coef() but
+  /// nothing else of the trainer, and must change nothing the update reads: the train loop runs
+  /// the reward learner's next steps that need only the temperature there
+  /// (RewardLearner::prepare_next_update). The results are update_on's. The default runs all
+  /// of update_on here.
+  virtual PendingUpdate start_update_on(const TransitionBatch& batch, RewardFunction& reward) {
+    Metrics m = update_on(batch, reward);
+    return PendingUpdate([m] { return m; });
   }
 
   /// off-policy, optional: starts the parts of update_on(batch) that do not depend on the

@@ -84,13 +84,22 @@ void TaskPool::worker_loop() {
   }
 }
 
-TaskPool::Handle TaskPool::submit(std::function<void()> fn) {
+TaskPool::Handle TaskPool::submit(std::function<void()> fn) { return enqueue(std::move(fn), false); }
+
+TaskPool::Handle TaskPool::submit_first(std::function<void()> fn) {
+  return enqueue(std::move(fn), true);
+}
+
+TaskPool::Handle TaskPool::enqueue(std::function<void()> fn, bool first) {
   auto task = std::make_shared<Task>();
   task->fn = std::move(fn);
   if (!workers_.empty()) {
     {
       std::lock_guard<std::mutex> lock(mutex_);
-      queue_.push_back(task);
+      if (first)
+        queue_.push_front(task);
+      else
+        queue_.push_back(task);
       queued_.fetch_add(1, std::memory_order_release);
     }
     work_cv_.notify_one();
@@ -98,12 +107,32 @@ TaskPool::Handle TaskPool::submit(std::function<void()> fn) {
   return task;
 }
 
+TaskPool::Handle TaskPool::try_pop() {
+  if (queued_.load(std::memory_order_acquire) == 0) return nullptr;
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (queue_.empty()) return nullptr;
+  Handle task = std::move(queue_.front());
+  queue_.pop_front();
+  queued_.fetch_sub(1, std::memory_order_relaxed);
+  return task;
+}
+
 void TaskPool::wait(const Handle& task) {
   if (claim(*task)) {
     finish(*task);
-  } else if (!spin_until([&] { return task->state.load(std::memory_order_acquire) == 2; })) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    done_cv_.wait(lock, [&] { return task->state.load(std::memory_order_acquire) == 2; });
+  } else {
+    auto done = [&] { return task->state.load(std::memory_order_acquire) == 2; };
+    // while it runs elsewhere, run what is queued (e.g. the pieces that task submits itself)
+    while (!done()) {
+      if (Handle other = try_pop()) {
+        if (claim(*other)) finish(*other);
+        continue;
+      }
+      if (spin_until([&] { return done() || queued_.load(std::memory_order_acquire) > 0; }))
+        continue;
+      std::unique_lock<std::mutex> lock(mutex_);
+      done_cv_.wait(lock, done);
+    }
   }
   if (task->error) std::rethrow_exception(task->error);
 }

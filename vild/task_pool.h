@@ -1,8 +1,9 @@
 // vild/task_pool.h: the caller's thread plus a few workers sharing the pieces of one update
 // (TRPO's value regression beside its policy step, the halves of a Fisher product, SAC's two
 // critics). Whoever gets to a task first runs it: a caller that waits for a task nobody has
-// started runs it itself, so with no workers everything runs inline, in submission order of the
-// waits, and the results never depend on how many threads there are. Idle workers and waiting
+// started runs it itself (and one whose task runs elsewhere runs other queued tasks meanwhile),
+// so with no workers everything runs inline, in submission order of the waits, and the results
+// never depend on how many threads there are. Idle workers and waiting
 // callers spin for a fraction of a millisecond before they sleep: one update's tasks follow each
 // other closely, and waking a sleeping thread is slow next to them (docs/training.md).
 #pragma once
@@ -38,8 +39,12 @@ class TaskPool {
 
   /// queues `fn` for a worker (or for the caller's wait(), whichever comes first)
   Handle submit(std::function<void()> fn);
-  /// returns when the task has run: runs it here if no worker has started it, else blocks until
-  /// it ends; rethrows the exception it threw
+  /// the same, ahead of the tasks already queued: for a task the caller will wait for soon,
+  /// while earlier ones may wait (VILD's gradient penalty before SAC's prepared passes)
+  Handle submit_first(std::function<void()> fn);
+  /// returns when the task has run: runs it here if no worker has started it, else runs other
+  /// queued tasks (such as the ones that task submits) until it ends, then blocks; rethrows the
+  /// exception it threw
   void wait(const Handle& task);
   /// drops the task if nobody has started it (true: it will never run), else waits for it to
   /// end and returns false (its exception is dropped): for leaving a scope early
@@ -54,6 +59,8 @@ class TaskPool {
 
  private:
   void worker_loop();
+  Handle enqueue(std::function<void()> fn, bool first);
+  Handle try_pop();  // the queue's first task, or null
   static bool claim(Task& task);
   void finish(Task& task);
 

@@ -51,6 +51,45 @@ class RewardRange final : public RewardFunction {
   double min_ = NAN, max_ = NAN;
 };
 
+}  // namespace
+
+Metrics timed_reward_updates(RewardLearner& learner, RlTrainer& trainer, const TransitionBatch& agent,
+                             int k, int64_t step, TimeAccount& times) {
+  const double t0 = now_seconds();
+  Metrics m;
+  for (int j = 0; j < k; ++j) {
+    m = learner.update(agent, trainer, step);
+    times.add_metric_times("reward_update", m);
+  }
+  times.add("reward_update", now_seconds() - t0);
+  return m;
+}
+
+Metrics off_policy_reward_and_rl_update(RlTrainer& trainer, RewardLearner& learner,
+                                        const TransitionBatch& batch, int k, int64_t step,
+                                        TimeAccount& times) {
+  trainer.prepare_update_on(batch);  // its reward-free part beside the reward learner's
+  const Metrics m = timed_reward_updates(learner, trainer, batch, k, step, times);
+  RewardRange range(learner.reward_function());
+  // the trainer's update of the batch with the learner's first part of its next update beside
+  // it: rl_update counts this thread's time in the trainer's update (its start and the wait for
+  // its end), reward_update the learner's part
+  const double t0 = now_seconds();
+  PendingUpdate pending = trainer.start_update_on(batch, range);
+  const double t1 = now_seconds();
+  learner.prepare_next_update(trainer);
+  const double t2 = now_seconds();
+  Metrics t = pending.finish();
+  times.add("reward_update", t2 - t1);
+  times.add("rl_update", (t1 - t0) + (now_seconds() - t2));
+  times.add_metric_times("rl_update", t);
+  t.insert(t.end(), m.begin(), m.end());
+  range.add_to(t);
+  return t;
+}
+
+namespace {
+
 // the body's scalars and random streams in the loop state (format vild-checkpoint-1)
 struct EnvBodyState {
   std::string env_id, algo, method;
@@ -282,17 +321,6 @@ struct TrainLoop::Impl : RunBody {
     time_account().add("storing", now_seconds() - t_store);
   }
 
-  // the reward learner's `k` updates on `agent`, timed with their parts
-  Metrics reward_updates(const TransitionBatch& agent, int k, int64_t step) {
-    const double t0 = now_seconds();
-    Metrics m;
-    for (int j = 0; j < k; ++j) {
-      m = learner->update(agent, trainer, step);
-      time_account().add_metric_times("reward_update", m);
-    }
-    time_account().add("reward_update", now_seconds() - t0);
-    return m;
-  }
 
   // an RL update, timed with its parts
   template <typename F>
@@ -316,7 +344,8 @@ struct TrainLoop::Impl : RunBody {
       if (buffer->size() < trainer.batch_size()) return;
       if (learner) {
         const TransitionBatch all = timed_batch([&] { return buffer->all(); });
-        Metrics m = reward_updates(all, learner->updates_per_rl_update(true), step);
+        Metrics m = timed_reward_updates(*learner, trainer, all, learner->updates_per_rl_update(true),
+                                         step, time_account());
         RewardRange range(reward_fn());
         Metrics t = rl_update([&] { return trainer.update(*buffer, range); });
         t.insert(t.end(), m.begin(), m.end());
@@ -334,13 +363,9 @@ struct TrainLoop::Impl : RunBody {
           // the reference relabels and trains on the same minibatch the reward learner used
           const TransitionBatch b =
               timed_batch([&] { return buffer->sample(trainer.batch_size()); });
-          trainer.prepare_update_on(b);  // its reward-free part beside the reward learner's
-          Metrics m = reward_updates(b, learner->updates_per_rl_update(false), step);
-          RewardRange range(reward_fn());
-          Metrics t = rl_update([&] { return trainer.update_on(b, range); });
-          t.insert(t.end(), m.begin(), m.end());
-          range.add_to(t);
-          metrics.add(t);
+          metrics.add(off_policy_reward_and_rl_update(trainer, *learner, b,
+                                                      learner->updates_per_rl_update(false), step,
+                                                      time_account()));
         } else {
           metrics.add(rl_update([&] { return trainer.update(*buffer, reward_fn()); }));
         }

@@ -18,12 +18,30 @@
 #include <memory>
 
 #include "vild/greedy_eval.h"
+#include "vild/metrics.h"
 #include "vild/run_loop.h"
 
 namespace vild {
 
 class RlTrainer;
 class RewardLearner;
+class TimeAccount;
+struct TransitionBatch;
+
+/// the reward learner's `k` updates on `agent` at total step `step` (the last one's metrics),
+/// timed into `times` as reward_update with their parts
+Metrics timed_reward_updates(RewardLearner& learner, RlTrainer& trainer, const TransitionBatch& agent,
+                             int k, int64_t step, TimeAccount& times);
+
+/// one off-policy update with a reward learner on the minibatch `batch`, the train loop's
+/// schedule (and `vild bench vild`'s): the trainer's reward-free passes (prepare_update_on)
+/// beside the learner's `k` updates, then the trainer's update on the relabelled batch
+/// (start_update_on) with the first part of the learner's next update beside it
+/// (prepare_next_update). Returns the trainer's and the learner's metrics with the batch's
+/// reward range; `times` gets reward_update and rl_update with their parts
+Metrics off_policy_reward_and_rl_update(RlTrainer& trainer, RewardLearner& learner,
+                                        const TransitionBatch& batch, int k, int64_t step,
+                                        TimeAccount& times);
 
 struct TrainConfig : RunConfig {
   // RunConfig: steps are env steps over all envs of the pool; eval_every 0 = max(1, steps / 1000)

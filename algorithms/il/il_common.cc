@@ -123,7 +123,8 @@ PenalisedStep penalised_step(torch::optim::Optimizer& optim, const std::function
     out.penalty = pen.detach();
   };
   TaskPool::Handle task;
-  if (pool != nullptr && pool->threads() > 1) task = pool->submit(penalty_task);
+  // ahead of other queued work (SAC's prepared passes): this thread waits for it next
+  if (pool != nullptr && pool->threads() > 1) task = pool->submit_first(penalty_task);
   try {
     const at::Tensor loss = loss_fn();
     g_loss = grads_of(loss);

@@ -15,6 +15,7 @@
 #include "nets/gaussian.h"
 #include "nets/module_utils.h"
 #include "vild/error.h"
+#include "vild/seeding.h"
 #include "vild/json_io.h"
 #include "vild/logger.h"
 #include "vild/rl_trainer.h"
@@ -150,6 +151,8 @@ Vild::Vild(DemoTensors demos, const VildConfig& config, const IlCommonConfig& co
       max_steps_(max_steps),
       is_(parse_vild_is(config.is)),
       gen_(at::make_generator<at::CPUGeneratorImpl>(common.seed)),
+      perturb_gen_(
+          at::make_generator<at::CPUGeneratorImpl>(derive_seed(common.seed, "vild_perturb"))),
       reward_fn_([this](const TransitionBatch& b) { return reward(b.obs, b.act); }) {
   const bool on_policy = algo != "sac";
   std::string kind = config.reward;
@@ -313,24 +316,46 @@ std::pair<at::Tensor, at::Tensor> Vild::reward_rows(const at::Tensor& uniform_id
   return {idx, is_ == VildIs::kSamplingOnly ? at::Tensor() : d.weights.index_select(0, ks)};
 }
 
+double Vild::entropy_weight(const RlTrainer& trainer) const {
+  return config_.entropy_weight >= 0 ? config_.entropy_weight : trainer.entropy_coef();
+}
+
+Vild::FirstPair Vild::first_pair(double entropy_weight) {
+  FirstPair f;
+  f.idx = uniform_index(demos_.rows(), common_.batch_size, gen_);
+  const double t0 = now_seconds();
+  f.psi_loss = psi_step(f.idx, entropy_weight);
+  const double t1 = now_seconds();
+  f.omega_loss = omega_step(f.idx);
+  f.psi_s = t1 - t0;
+  f.omega_s = now_seconds() - t1;
+  return f;
+}
+
+void Vild::prepare_next_update(RlTrainer& trainer) {
+  VILD_CHECK(!prepared_, "VILD prepare_next_update: the next update's first q_psi/omega pair is "
+             "already prepared; call update() before preparing another");
+  std::vector<double> cov_before = current_cov_estimate();
+  prepared_ = first_pair(entropy_weight(trainer));
+  prepared_->cov_before = std::move(cov_before);
+}
+
 Metrics Vild::update(const TransitionBatch& agent, RlTrainer& trainer, int64_t total_step) {
   VILD_CHECK(agent.size() > 0, "VILD update: empty agent batch");
   VILD_CHECK(agent.obs.size(1) == demos_.obs_dim() && agent.act.size(1) == demos_.act_dim(),
              "VILD update: agent batch has obs/act dims ", agent.obs.size(1), "/",
              agent.act.size(1), " but the demonstrations have ", demos_.obs_dim(), "/",
              demos_.act_dim());
-  const double ew = config_.entropy_weight >= 0 ? config_.entropy_weight : trainer.entropy_coef();
+  const double ew = entropy_weight(trainer);
   const int64_t n = demos_.rows(), b = common_.batch_size;
-  // spec §5.2: a (q_psi, omega) pair on the first index, q_step - 1 more on fresh ones
-  const at::Tensor idx0 = uniform_index(n, b, gen_);
+  // spec §5.2: a (q_psi, omega) pair on the first index (made ahead by prepare_next_update, or
+  // now), q_step - 1 more on fresh ones
+  const FirstPair first = prepared_ ? *prepared_ : first_pair(ew);
+  prepared_.reset();
+  const at::Tensor idx0 = first.idx;
   // the parts' wall times go to the run's time breakdown (summary.json "time")
-  double psi_s = 0, omega_s = 0;
-  const double t_psi = now_seconds();
-  double psi_loss = psi_step(idx0, ew);
-  const double t_omega = now_seconds();
-  double omega_loss = omega_step(idx0);
-  psi_s += t_omega - t_psi;
-  omega_s += now_seconds() - t_omega;
+  double psi_s = first.psi_s, omega_s = first.omega_s;
+  double psi_loss = first.psi_loss, omega_loss = first.omega_loss;
   const int qs = q_step_at(total_step);
   for (int i = 1; i < qs; ++i) {
     const at::Tensor idx = uniform_index(n, b, gen_);
@@ -392,11 +417,20 @@ Metrics Vild::update(const TransitionBatch& agent, RlTrainer& trainer, int64_t t
 
 void Vild::perturb_executed_actions(at::Tensor& actions) {
   // spec §2.4 step 5: u = a + noise_t N(0, I) is executed, a is stored (Sigma_k = noise_t^2 I)
+  // from a stream of its own (the reference draws it from numpy's generator, apart from torch's
+  // that q_psi samples with), so that the loop's schedule may run the next update's first pair
+  // before this env step (prepare_next_update) without changing any draw
   if (config_.noise_t == 0.0) return;
-  actions.add_(at::randn(actions.sizes(), gen_, actions.options()), config_.noise_t);
+  actions.add_(at::randn(actions.sizes(), perturb_gen_, actions.options()), config_.noise_t);
 }
 
 std::vector<double> Vild::cov_estimate() const {
+  // as the last update left them: a prepared first pair (prepare_next_update) belongs to the next
+  if (prepared_) return prepared_->cov_before;
+  return current_cov_estimate();
+}
+
+std::vector<double> Vild::current_cov_estimate() const {
   c10::NoGradGuard no_grad;
   const at::Tensor c = noise_->mean_cov().to(at::kDouble).contiguous();
   return std::vector<double>(c.data_ptr<double>(), c.data_ptr<double>() + c.numel());
@@ -441,10 +475,19 @@ void Vild::save(torch::serialize::OutputArchive& archive) const {
   sub("noise_optim", *noise_optim_);
   sub("psi_optim", *psi_optim_);
   archive.write("rng", gen_.get_state());
+  archive.write("perturb_rng", perturb_gen_.get_state());
   write_scalar(archive, "pretrained", pretrained_ ? 1.0 : 0.0);
   // the q_step schedule of the run that started (spec §2.5), kept across resumes
   write_scalar(archive, "q_step", static_cast<double>(q_step_));
   write_scalar(archive, "q_step_switch", q_step_switch_);
+  // the next update's first pair, made ahead (prepare_next_update): its index and losses
+  if (prepared_) {
+    archive.write("prepared_idx", prepared_->idx);
+    write_scalar(archive, "prepared_psi_loss", prepared_->psi_loss);
+    write_scalar(archive, "prepared_omega_loss", prepared_->omega_loss);
+    archive.write("prepared_cov_before",
+                  at::tensor(prepared_->cov_before, at::TensorOptions(at::kDouble)));
+  }
 }
 
 void Vild::load(torch::serialize::InputArchive& archive) {
@@ -462,12 +505,28 @@ void Vild::load(torch::serialize::InputArchive& archive) {
   at::Tensor rng;
   archive.read("rng", rng);
   gen_.set_state(rng);
+  // a checkpoint of a build that drew the perturbation from rng keeps this run's fresh stream
+  at::Tensor perturb_rng;
+  if (archive.try_read("perturb_rng", perturb_rng)) perturb_gen_.set_state(perturb_rng);
   pretrained_ = read_scalar(archive, "pretrained") != 0.0;
   // a checkpoint written before the schedule was saved keeps this run's schedule
   at::Tensor t;
   if (archive.try_read("q_step_switch", t)) {
     q_step_switch_ = t.item<double>();
     q_step_ = static_cast<int>(read_scalar(archive, "q_step"));
+  }
+  prepared_.reset();
+  at::Tensor idx;
+  if (archive.try_read("prepared_idx", idx)) {
+    FirstPair f;
+    f.idx = idx;
+    f.psi_loss = read_scalar(archive, "prepared_psi_loss");
+    f.omega_loss = read_scalar(archive, "prepared_omega_loss");
+    at::Tensor cov;
+    archive.read("prepared_cov_before", cov);
+    cov = cov.to(at::kDouble).contiguous();
+    f.cov_before.assign(cov.data_ptr<double>(), cov.data_ptr<double>() + cov.numel());
+    prepared_ = f;
   }
 }
 

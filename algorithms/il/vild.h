@@ -14,6 +14,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -138,6 +139,9 @@ class Vild final : public RewardLearner {
   int updates_per_rl_update(bool on_policy) const override { return on_policy ? common_.d_step : 1; }
   Metrics pretrain() override;
   Metrics update(const TransitionBatch& agent, RlTrainer& trainer, int64_t total_step) override;
+  /// the next update's first (q_psi, omega) pair on its uniform index (spec §5.2 step 1), with
+  /// the trainer's entropy coefficient as it is now; update() then starts after it
+  void prepare_next_update(RlTrainer& trainer) override;
   RewardFunction& reward_function() override { return reward_fn_; }
   void perturb_executed_actions(at::Tensor& actions) override;
 
@@ -167,7 +171,8 @@ class Vild final : public RewardLearner {
   nets::PolicySample sample_posterior(const at::Tensor& s, const at::Tensor& u, const at::Tensor& k,
                                       bool antithetic);
 
-  /// the estimated covariances: arithmetic mean over action dims per k [K] (what the logs show)
+  /// the estimated covariances: arithmetic mean over action dims per k [K] (what the logs show),
+  /// as of the last update (before a first pair prepare_next_update has made for the next one)
   std::vector<double> cov_estimate() const;
   const std::vector<double>& cov_true() const { return demos_.true_cov; }
 
@@ -197,7 +202,19 @@ class Vild final : public RewardLearner {
   std::unique_ptr<torch::optim::Adam> reward_optim_, noise_optim_, psi_optim_;
   std::vector<at::Tensor> psi_params_;
   at::Generator gen_;
+  at::Generator perturb_gen_;  // perturb_executed_actions' own stream
   FunctionReward reward_fn_;
+  // an update's first (q_psi, omega) pair: its uniform index (the reward step's too without
+  // IS), losses and wall times
+  struct FirstPair {
+    at::Tensor idx;
+    double psi_loss = 0, omega_loss = 0, psi_s = 0, omega_s = 0;
+    std::vector<double> cov_before;  // cov_estimate() before its omega step
+  };
+  std::vector<double> current_cov_estimate() const;
+  FirstPair first_pair(double entropy_weight);
+  double entropy_weight(const RlTrainer& trainer) const;
+  std::optional<FirstPair> prepared_;  // by prepare_next_update, for the next update()
   bool pretrained_ = false;
 };
 

@@ -228,15 +228,16 @@ void Sac::prepare_update_on(const TransitionBatch& batch) {
 // The update of spec §3.4 with hand-written backward passes (nets/mlp_pass.h). Phases, each a
 // set of tasks for the pool: (1) the target's || the critics' and the actor's forward passes
 // (started by prepare_update_on or here; they do not need the rewards, and time/forward_ms is
-// what is left of them to wait for); (2) the two critics' backward passes and Adam steps; (3)
-// the actor's backward pass in two row halves (always two, summed in order) || the target
-// critic's soft update.
-Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
+// what is left of them to wait for); then, on the calling thread, the critic target and the
+// temperature's step (it needs only phase 1's log-probabilities, and the critic and actor losses
+// use the temperature from before it, as the reference's order does); (2) the two critics'
+// backward passes and Adam steps; (3) the actor's backward pass in two row halves (always two,
+// summed in order) || the target critic's soft update. Phases 2 and 3 are one task on the pool,
+// which the returned PendingUpdate waits for: a reward learner's next steps that read only the
+// temperature run beside it (RlTrainer::start_update_on).
+PendingUpdate Sac::start_update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
   c10::NoGradGuard no_grad;
   using Clock = std::chrono::steady_clock;
-  auto ms_since = [](Clock::time_point t) {
-    return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
-  };
   const auto t_start = Clock::now();
   const int64_t b = batch.size();
   const at::Tensor r = check_rewards(rewards, b, "Sac::update");
@@ -246,36 +247,67 @@ Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& reward
     drop_phase1();
     phase1_ = start_phase1(batch);
   }
-  const std::unique_ptr<Phase1> ph = std::move(phase1_);
-  // both end before ph goes (their passes write into it)
+  // the task below owns phase 1's passes; both of its tasks end before they can go
+  std::shared_ptr<Phase1> ph(std::move(phase1_));
   pool_->wait_all(ph->tasks, std::size(ph->tasks));
   // mask = 1 - done; the reference's done includes the time limit (spec §10.8)
   const at::Tensor done =
       config_.bootstrap_truncated ? batch.terminated : at::max(batch.terminated, batch.truncated);
   const at::Tensor mask = 1.0 - done;
   const int64_t k = ph->k;
+  auto rep = [k](const at::Tensor& t) { return k == 1 ? t : at::cat({t, t}, 0); };
+  // ---- phase 1's end: the critic target with the rewards ----
+  const at::Tensor y = sac_critic_target(rep(r), rep(mask), ph->qt1, ph->qt2, ph->next_log_prob,
+                                         ph->alpha, config_.gamma);
+  // temperature: d/dlog alpha of -mean(log alpha (log pi + target)) = -mean(log pi + target)
+  const double log_pi_mean = ph->pi.log_prob.mean().item<double>();
+  double alpha_loss_value = 0.0;
+  if (config_.learn_alpha) {
+    const double bracket = log_pi_mean + target_entropy_;
+    alpha_loss_value = -log_alpha_.item<double>() * bracket;
+    log_alpha_.mutable_grad() = at::full({1}, -bracket, at::TensorOptions(at::kFloat));
+    step_optimizer(*alpha_optim_);
+  }
+  const double phase1_ms =
+      std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
+  auto result = std::make_shared<Metrics>();
+  TaskPool::Handle rest = pool_->submit([this, ph, y, b, phase1_ms, alpha_loss_value, log_pi_mean,
+                                         t_start, result] {
+    *result = update_phases_2_3(*ph, y, b, phase1_ms, alpha_loss_value, log_pi_mean, t_start);
+  });
+  return PendingUpdate([this, rest, result] {
+    pool_->wait(rest);
+    return *result;
+  });
+}
+
+Metrics Sac::update_phases_2_3(const Phase1& p, const at::Tensor& y, int64_t b, double phase1_ms,
+                               double alpha_loss_value, double log_pi_mean,
+                               std::chrono::steady_clock::time_point t_start) {
+  c10::NoGradGuard no_grad;  // (a pool thread's own mode)
+  using Clock = std::chrono::steady_clock;
+  auto ms_since = [](Clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+  };
+  const Phase1* ph = &p;
+  const int64_t k = ph->k;
   const int64_t rows = k * b;
   const int64_t d_a = actor_->options().act_dim();
   const at::Tensor& obs = ph->obs;
   const double alpha = ph->alpha;
-  auto rep = [k](const at::Tensor& t) { return k == 1 ? t : at::cat({t, t}, 0); };
   const auto f32 = at::TensorOptions(at::kFloat);
 
   const nets::MlpImpl& q1_net = *critic_->q1_net();
   const nets::MlpImpl& q2_net = *critic_->q2_net();
   const nets::GaussianPolicyImpl& actor = *actor_->gaussian();
 
-  // ---- phase 1's end: the critic target with the rewards ----
-  const at::Tensor y = sac_critic_target(rep(r), rep(mask), ph->qt1, ph->qt2, ph->next_log_prob,
-                                         alpha, config_.gamma);
   const nets::MlpPass& q1_pass = ph->q1_pass;
   const nets::MlpPass& q2_pass = ph->q2_pass;
   const SquashedSample& pi = ph->pi;
   const nets::MlpPass& trunk = pi.trunk;
   const at::Tensor &mean = pi.mean, &log_std_pre = pi.log_std_pre, &log_std = pi.log_std;
-  const at::Tensor &noise = pi.noise, &action = pi.action, &log_pi = pi.log_prob;
+  const at::Tensor &noise = pi.noise, &action = pi.action;
 
-  const double phase1_ms = ms_since(t_start);
   const auto t_phase2 = Clock::now();
   // ---- phase 2: MSE(q_j, y) over k B rows (y viewed [k, B]); d/dq_j = 2 sum_c (q_j - y_c) / kB
   const at::Tensor yk = y.view({k, b});
@@ -361,19 +393,10 @@ Metrics Sac::update_batch(const TransitionBatch& batch, const at::Tensor& reward
   step_optimizer(*actor_optim_);
   nets::soft_update(*target_actor_, *actor_, config_.tau);
   const double phase3_ms = ms_since(t_phase3);
-  const double log_pi_mean = log_pi.mean().item<double>();
   const double actor_loss =
       -(q1_sums[0] + q1_sums[1]) * inv_rows + alpha * log_pi_mean +
       penalty * (mean.square().mean().item<double>() + log_std.square().mean().item<double>());
 
-  // temperature: d/dlog alpha of -mean(log alpha (log pi + target)) = -mean(log pi + target)
-  double alpha_loss_value = 0.0;
-  if (config_.learn_alpha) {
-    const double bracket = log_pi_mean + target_entropy_;
-    alpha_loss_value = -log_alpha_.item<double>() * bracket;
-    log_alpha_.mutable_grad() = at::full({1}, -bracket, f32);
-    step_optimizer(*alpha_optim_);
-  }
   ++updates_;
   return {{"loss/critic", critic_loss},
           {"loss/actor", actor_loss},

@@ -7,6 +7,7 @@
 #include <ATen/core/Generator.h>
 #include <ATen/core/Tensor.h>
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -92,9 +93,20 @@ class Sac final : public RlTrainer {
   /// gradients come from hand-written backward passes over cached activations (nets/mlp_pass.h;
   /// the same maths as autograd up to float rounding, several times fewer ops; tests compare
   /// them with an autograd oracle)
-  Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards);
+  Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
+    return start_update_batch(batch, rewards).finish();
+  }
   Metrics update_on(const TransitionBatch& batch, RewardFunction& reward) override {
     return update_batch(batch, reward.reward(batch));
+  }
+  /// update_batch in two parts: here phase 1 (waited for), the critic target and the
+  /// temperature's step, so entropy_coef() has its new value on return; the critics' and the
+  /// actor's steps then run as a task on the update threads until finish(). Meanwhile the caller
+  /// may read entropy_coef() but nothing else of the trainer. The same results as update_batch
+  /// on any number of threads (with one, the task runs inside finish())
+  PendingUpdate start_update_batch(const TransitionBatch& batch, const at::Tensor& rewards);
+  PendingUpdate start_update_on(const TransitionBatch& batch, RewardFunction& reward) override {
+    return start_update_batch(batch, reward.reward(batch));
   }
   /// draws the update's noise and starts phase 1 of update_batch (the target's, the critics'
   /// and the actor's forward passes, none of which needs the rewards) as one task on the update
@@ -143,6 +155,10 @@ class Sac final : public RlTrainer {
   std::unique_ptr<Phase1> phase1_;
   std::unique_ptr<Phase1> start_phase1(const TransitionBatch& batch);
   void drop_phase1();
+  // phases 2 and 3 of an update started by start_update_batch (its pending task)
+  Metrics update_phases_2_3(const Phase1& ph, const at::Tensor& y, int64_t b, double phase1_ms,
+                            double alpha_loss_value, double log_pi_mean,
+                            std::chrono::steady_clock::time_point t_start);
 };
 
 /// registers the --sac.* options bound to `config` (help texts and defaults beside the fields)

@@ -601,7 +601,8 @@ TEST_F(RlTest, SacUpdateMatchesTheAutogradOracleAndIgnoresThreads) {
         cfg.update_threads = 2;
         Sac two(6, 3, cfg);
         Sac prepared(6, 3, cfg);  // prepare_update_on first, its passes beside other work
-        for (Sac* s : {&one, &two, &prepared}) {
+        Sac started(6, 3, cfg);   // start_update_batch, other work, then finish (the train loop)
+        for (Sac* s : {&one, &two, &prepared, &started}) {
           nets::hard_update(*s->policy(), *reference.policy());
           nets::hard_update(*s->target_policy(), *reference.target_policy());
           nets::hard_update(*s->critic(), *reference.critic());
@@ -621,10 +622,19 @@ TEST_F(RlTest, SacUpdateMatchesTheAutogradOracleAndIgnoresThreads) {
           const double ec = prepared.entropy_coef();
           const at::Tensor lp = prepared.log_prob(batch.obs, batch.act);
           Metrics m3 = prepared.update_batch(batch, batch.reward);
+          started.prepare_update_on(batch);
+          PendingUpdate pending = started.start_update_batch(batch, batch.reward);
+          // the temperature has its new value before the critics' and the actor's steps end
+          const double ec_started = started.entropy_coef();
+          Metrics m4 = pending.finish();
+          EXPECT_EQ(ec_started, one.entropy_coef()) << where;
+          EXPECT_EQ(ec_started, started.entropy_coef()) << where;
+          EXPECT_THROW(pending.finish(), Error);
           EXPECT_GT(ec, 0);
           EXPECT_EQ(lp.size(0), batch.size());
           for (const auto& kv : mr) {
             EXPECT_EQ(metric(m3, kv.first), metric(m1, kv.first)) << kv.first << " prepared " << where;
+            EXPECT_EQ(metric(m4, kv.first), metric(m1, kv.first)) << kv.first << " started " << where;
             EXPECT_NEAR(metric(m1, kv.first), kv.second, 1e-4 * (1 + std::abs(kv.second)))
                 << kv.first << " update " << u << " " << where;
             EXPECT_EQ(metric(m1, kv.first), metric(m2, kv.first)) << kv.first << " " << where;
@@ -640,6 +650,7 @@ TEST_F(RlTest, SacUpdateMatchesTheAutogradOracleAndIgnoresThreads) {
             << (params(one) - params(reference)).abs().max().item<double>();
         EXPECT_TRUE(at::equal(params(one), params(two))) << where;
         EXPECT_TRUE(at::equal(params(one), params(prepared))) << where;
+        EXPECT_TRUE(at::equal(params(one), params(started))) << where;
         EXPECT_EQ(one.log_alpha().item<double>() != 0.0, learn_alpha) << where;
         // the same random stream was used: the next action draws agree
         const at::Tensor o = at::randn({4, 6});

@@ -25,12 +25,16 @@
 #include "algorithms/il/il_common.h"
 #include "algorithms/il/meirl.h"
 #include "algorithms/il/vild.h"
+#include "algorithms/rl/sac.h"
 #include "nets/mlp.h"
 #include "nets/reward_net.h"
 #include "tests/test_fixture.h"
 #include "vild/error.h"
 #include "vild/rl_trainer.h"
+#include "vild/seeding.h"
 #include "vild/task_pool.h"
+#include "vild/time_account.h"
+#include "vild/train_loop.h"
 
 namespace vild::algo {
 namespace {
@@ -448,6 +452,100 @@ TEST_F(VildUpdateTest, UpdateThreadsChangeNothing) {
       }
 }
 
+// SAC minibatches of the tiny dims: next states, rewards (unused: the learner relabels) and
+// terminal flags too
+TransitionBatch sac_batch(int64_t rows, uint64_t seed) {
+  TransitionBatch b = agent_batch(rows, seed);
+  at::Generator gen = at::make_generator<at::CPUGeneratorImpl>(seed + 1000);
+  b.next_obs = at::randn({rows, kDs}, gen);
+  b.reward = at::zeros({rows});
+  b.terminated = (at::rand({rows}, gen) < 0.2).to(at::kFloat);
+  b.truncated = at::zeros({rows});
+  return b;
+}
+
+// the train loop's off-policy schedule (off_policy_reward_and_rl_update: SAC's steps beside
+// VILD's next q_psi and omega steps) is the reference's order (VILD's update, then SAC's on
+// the relabelled batch) bit for bit, on one and two update threads, across the q_step switch,
+// and through a save/load of both while a first pair is prepared
+TEST_F(VildUpdateTest, TheLoopsOffPolicyScheduleIsTheReferenceOrder) {
+  for (const char* reward : {"linear", "logsigmoid"})
+    for (int threads : {1, 2}) {
+      SCOPED_TRACE(std::string(reward) + " threads " + std::to_string(threads));
+      VildConfig cfg = tiny_config();  // q_step 2 until step 50, then 1
+      cfg.reward = reward;
+      const IlCommonConfig common = tiny_common();
+      SacConfig sc;
+      sc.hidden = {8, 8};
+      sc.update_threads = threads;
+      auto make_sac = [&] {
+        at::manual_seed(5);
+        return std::make_unique<Sac>(kDs, kDa, sc);
+      };
+      auto ref = make_vild(cfg, common, "sac"), loop = make_vild(cfg, common, "sac");
+      auto ref_sac = make_sac(), loop_sac = make_sac();
+      TimeAccount times;
+      Metrics mr, ml;
+      for (int u = 0; u < 8; ++u) {
+        const TransitionBatch batch = sac_batch(kB, 50 + u);
+        const int64_t step = 45 + 2 * u;
+        mr = ref->update(batch, *ref_sac, step);
+        const Metrics mr_sac = ref_sac->update_on(batch, ref->reward_function());
+        mr.insert(mr.end(), mr_sac.begin(), mr_sac.end());
+        ml = off_policy_reward_and_rl_update(*loop_sac, *loop, batch, 1, step, times);
+        // the next env step's executed-action noise (VILD's Sigma_k), after the loop has made
+        // the next first pair
+        at::Tensor ar = at::zeros({1, kDa}), al = at::zeros({1, kDa});
+        ref->perturb_executed_actions(ar);
+        loop->perturb_executed_actions(al);
+        EXPECT_TRUE(ar.equal(al)) << "update " << u;
+        // what the progress rows log: the covariances as this update left them
+        EXPECT_EQ(ref->cov_estimate(), loop->cov_estimate()) << "update " << u;
+        for (const auto& [key, value] : mr)
+          if (key.rfind("time/", 0) != 0) {
+            EXPECT_EQ(metric(ml, key), value) << key << " update " << u;
+          }
+        if (u == 3) {
+          // a checkpoint between two updates: VILD's prepared first pair goes with it
+          torch::serialize::OutputArchive va, sa;
+          loop->save(va);
+          loop_sac->save(sa);
+          std::stringstream vb, sb;
+          va.save_to(vb);
+          sa.save_to(sb);
+          IlCommonConfig other = common;
+          other.seed = 99;
+          at::manual_seed(7);
+          loop = std::make_unique<Vild>(tiny_demos(1), cfg, other, "sac", "HalfCheetah-v2", 100);
+          loop_sac = make_sac();
+          torch::serialize::InputArchive vi, si;
+          vi.load_from(vb);
+          si.load_from(sb);
+          loop->load(vi);
+          loop_sac->load(si);
+          EXPECT_EQ(ref->cov_estimate(), loop->cov_estimate()) << "after the load";
+        }
+      }
+      // the loop has made the next update's first pair already; the next update uses it
+      const TransitionBatch last = sac_batch(kB, 99);
+      const Metrics er = ref->update(last, *ref_sac, 61), el = loop->update(last, *loop_sac, 61);
+      for (const auto& [key, value] : er)
+        if (key.rfind("time/", 0) != 0) {
+          EXPECT_EQ(metric(el, key), value) << key;
+        }
+      expect_same_module(*ref->posterior(), *loop->posterior(), "posterior", 0);
+      expect_same_module(*ref->noise(), *loop->noise(), "noise", 0);
+      expect_same_module(*ref->reward_net(), *loop->reward_net(), "reward", 0);
+      expect_same_module(*ref_sac->policy(), *loop_sac->policy(), "policy", 0);
+      expect_same_module(*ref_sac->critic(), *loop_sac->critic(), "critic", 0);
+      EXPECT_EQ(ref_sac->entropy_coef(), loop_sac->entropy_coef());
+      EXPECT_TRUE(ref->generator().get_state().equal(loop->generator().get_state()));
+      EXPECT_GT(times.seconds("reward_update"), 0);
+      EXPECT_GT(times.seconds("rl_update"), 0);
+      EXPECT_GT(times.seconds("reward_update.q_psi"), 0);
+    }
+}
+
 TEST_F(VildUpdateTest, PaperFormsAndDrawsMatchTheReference) {
   // the paper's IS distribution, the untanh'd Gaussian q_psi, the true draw without replacement,
   // and a step after the q_step switch
@@ -576,12 +674,15 @@ TEST_F(VildUpdateTest, PerturbExecutedActionsAddsNoiseTTimesAStandardNormal) {
   VildConfig cfg = tiny_config();
   cfg.noise_t = 0.1;
   auto v = make_vild(cfg, tiny_common());
-  at::Generator g = at::make_generator<at::CPUGeneratorImpl>();
-  g.set_state(v->generator().get_state());
+  // its own stream, seeded from the learner's seed: the learner's generator is not touched
+  at::Generator g =
+      at::make_generator<at::CPUGeneratorImpl>(derive_seed(tiny_common().seed, "vild_perturb"));
+  const at::Tensor learner_state = v->generator().get_state();
   at::Tensor a = at::full({4, kDa}, 0.5f);
   v->perturb_executed_actions(a);
   const at::Tensor expect = 0.5 + 0.1 * at::randn({4, kDa}, g);
   EXPECT_LE((a - expect).abs().max().item<double>(), 1e-6);
+  EXPECT_TRUE(v->generator().get_state().equal(learner_state));
   EXPECT_GT((a - 0.5).abs().max().item<double>(), 1e-3);
   cfg.noise_t = 0;
   auto z = make_vild(cfg, tiny_common());

@@ -119,6 +119,12 @@ INSTANTIATE_TEST_SUITE_P(V1, OldRunResumes,
 // BC's graphs now round as the hand-written passes do. Same algorithms, other rounding: e.g.
 // TRPO's last evaluation -1100.27 -> -1101.88, BC's -1095.5786 -> -1095.5786 (s.e. 43.932687 ->
 // 43.932676). The v1_runs checkpoints themselves are still c605f01's: they load and resume.
+// Re-recorded (2026-12-25): vild_is, vild_nois, vild_sac here and trpo_vild's expected.csv, when
+// VILD's executed-action perturbation (noise_t 1e-8) got a random stream of its own (the train
+// loop now makes the next update's first q_psi/omega pair before the env step that perturbs).
+// Same algorithm, other draws of a 1e-8 noise: vild_is' last evaluation -1806.1086 -> -1804.1595,
+// vild_sac's -1441.5021 -> -1450.2699; with --vild.noise-t 0 this build and the one before give
+// the same bytes.
 class OldRunReproduces : public ::testing::TestWithParam<Case> {};
 
 std::string with_demos(std::string command) {

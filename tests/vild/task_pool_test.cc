@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <mutex>
 #include <stdexcept>
 #include <thread>
 #include <vector>
@@ -50,6 +51,68 @@ TEST(TaskPool, WorkerRunsTasksWhileTheCallerWorks) {
   EXPECT_TRUE(started.load());
   pool.wait(t);
   EXPECT_NE(ran_on, std::this_thread::get_id());
+}
+
+// a caller waiting for a task that a worker runs runs the tasks it queued (SAC's update task
+// submits its critics' and actor halves' pieces while the train loop's thread waits for it)
+TEST(TaskPool, AWaiterRunsTheQueuedPiecesOfATaskRunningElsewhere) {
+  TaskPool pool(2);
+  std::atomic<bool> outer_started{false}, piece_done{false}, piece_seen{false};
+  std::thread::id outer_on, piece_on;
+  auto outer = pool.submit([&] {
+    outer_on = std::this_thread::get_id();
+    outer_started = true;
+    auto piece = pool.submit([&] {
+      piece_on = std::this_thread::get_id();
+      piece_done = true;
+    });
+    // only someone else can run the piece: this task does not wait for it but for its effect
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (!piece_done && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
+    piece_seen = piece_done.load();
+    pool.wait(piece);
+  });
+  // let the worker take the outer task before waiting for it
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!outer_started && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
+  ASSERT_TRUE(outer_started.load());
+  pool.wait(outer);
+  EXPECT_NE(outer_on, std::this_thread::get_id());
+  EXPECT_TRUE(piece_seen.load()) << "the waiting caller left the queued piece alone";
+  EXPECT_EQ(piece_on, std::this_thread::get_id());
+}
+
+TEST(TaskPool, SubmitFirstQueuesAheadOfTheWaitingTasks) {
+  TaskPool pool(2);
+  std::atomic<bool> busy{false}, release{false};
+  std::mutex m;
+  std::vector<int> order;
+  auto record = [&](int i) {
+    std::lock_guard<std::mutex> lock(m);
+    order.push_back(i);
+  };
+  auto blocker = pool.submit([&] {
+    busy = true;
+    while (!release) std::this_thread::yield();
+  });
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!busy && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
+  ASSERT_TRUE(busy.load());
+  // the worker is held: both queue, the second ahead of the first
+  auto a = pool.submit([&] { record(1); });
+  auto b = pool.submit_first([&] { record(2); });
+  release = true;
+  while (std::chrono::steady_clock::now() < deadline) {
+    {
+      std::lock_guard<std::mutex> lock(m);
+      if (order.size() == 2) break;
+    }
+    std::this_thread::yield();
+  }
+  pool.wait(blocker);
+  pool.wait(a);
+  pool.wait(b);
+  EXPECT_EQ(order, (std::vector<int>{2, 1}));
 }
 
 TEST(TaskPool, ExceptionsReachTheWaiterAfterEveryTaskEnded) {

@@ -23,6 +23,8 @@
 #include "vild/error.h"
 #include "vild/malloc_tuning.h"
 #include "vild/reward_function.h"
+#include "vild/time_account.h"
+#include "vild/train_loop.h"
 
 namespace vild::bench {
 
@@ -155,11 +157,14 @@ void time_off_policy(BenchReport& out, int threads, bool breakdown) {
                   "Humanoid-v2", 1000000);
   TransitionBatch b = agent_batch(sac, 256, 376);
   PartTimes vp, sp;
+  TimeAccount times;
+  // the training loop's schedule: SAC's forward passes beside VILD's update, SAC's steps beside
+  // VILD's next q_psi and omega steps
   const Timing full = time_it(
       [&] {
-        sac.prepare_update_on(b);  // as the training loop: SAC's forward passes beside VILD's update
-        vp.add(vild.update(b, sac, 5000));
-        sp.add(sac.update_on(b, vild.reward_function()));
+        const Metrics m = off_policy_reward_and_rl_update(sac, vild, b, 1, 5000, times);
+        vp.add(m);
+        sp.add(m);
       },
       2, 21);
   out.set("iter_vild_sac_humanoid", "off-policy step (VILD + SAC, 256 x 376/17)", threads,
