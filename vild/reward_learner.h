@@ -41,6 +41,8 @@ class RewardLearner {
   /// then goes on from there. Bit for bit the results of update() alone, and a checkpoint taken
   /// in between keeps the prepared part (save/load).
   virtual void prepare_next_update(RlTrainer& /*trainer*/) {}
+  /// whether prepare_next_update does anything (else the loop runs the trainer's update alone)
+  virtual bool prepares_next_update() const { return false; }
   /// the learned reward the RL trainer is fed
   virtual RewardFunction& reward_function() = 0;
   /// optional perturbation of the executed actions [N, act_dim] in place (VILD's Sigma_k)

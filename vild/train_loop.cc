@@ -75,13 +75,19 @@ Metrics off_policy_reward_and_rl_update(RlTrainer& trainer, RewardLearner& learn
   // it: rl_update counts this thread's time in the trainer's update (its start and the wait for
   // its end), reward_update the learner's part
   const double t0 = now_seconds();
-  PendingUpdate pending = trainer.start_update_on(batch, range);
-  const double t1 = now_seconds();
-  learner.prepare_next_update(trainer);
-  const double t2 = now_seconds();
-  Metrics t = pending.finish();
-  times.add("reward_update", t2 - t1);
-  times.add("rl_update", (t1 - t0) + (now_seconds() - t2));
+  Metrics t;
+  if (learner.prepares_next_update()) {
+    PendingUpdate pending = trainer.start_update_on(batch, range);
+    const double t1 = now_seconds();
+    learner.prepare_next_update(trainer);
+    const double t2 = now_seconds();
+    t = pending.finish();
+    times.add("reward_update", t2 - t1);
+    times.add("rl_update", (t1 - t0) + (now_seconds() - t2));
+  } else {
+    t = trainer.update_on(batch, range);  // nothing to run beside it: on this thread's pool
+    times.add("rl_update", now_seconds() - t0);
+  }
   times.add_metric_times("rl_update", t);
   t.insert(t.end(), m.begin(), m.end());
   range.add_to(t);

@@ -142,6 +142,7 @@ class Vild final : public RewardLearner {
   /// the next update's first (q_psi, omega) pair on its uniform index (spec §5.2 step 1), with
   /// the trainer's entropy coefficient as it is now; update() then starts after it
   void prepare_next_update(RlTrainer& trainer) override;
+  bool prepares_next_update() const override { return true; }
   RewardFunction& reward_function() override { return reward_fn_; }
   void perturb_executed_actions(at::Tensor& actions) override;
 

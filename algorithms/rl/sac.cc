@@ -232,10 +232,11 @@ void Sac::prepare_update_on(const TransitionBatch& batch) {
 // temperature's step (it needs only phase 1's log-probabilities, and the critic and actor losses
 // use the temperature from before it, as the reference's order does); (2) the two critics'
 // backward passes and Adam steps; (3) the actor's backward pass in two row halves (always two,
-// summed in order) || the target critic's soft update. Phases 2 and 3 are one task on the pool,
-// which the returned PendingUpdate waits for: a reward learner's next steps that read only the
-// temperature run beside it (RlTrainer::start_update_on).
-PendingUpdate Sac::start_update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
+// summed in order) || the target critic's soft update. Deferred (start_update_batch), phases 2
+// and 3 are one task on the pool, which the returned PendingUpdate waits for: a reward learner's
+// next steps that read only the temperature run beside it (RlTrainer::start_update_on).
+PendingUpdate Sac::begin_update(const TransitionBatch& batch, const at::Tensor& rewards,
+                                bool defer) {
   c10::NoGradGuard no_grad;
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
@@ -270,6 +271,11 @@ PendingUpdate Sac::start_update_batch(const TransitionBatch& batch, const at::Te
   }
   const double phase1_ms =
       std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
+  if (!defer) {  // no task: the caller waits for the end at once (update_batch)
+    const Metrics m =
+        update_phases_2_3(*ph, y, b, phase1_ms, alpha_loss_value, log_pi_mean, t_start);
+    return PendingUpdate([m] { return m; });
+  }
   auto result = std::make_shared<Metrics>();
   TaskPool::Handle rest = pool_->submit([this, ph, y, b, phase1_ms, alpha_loss_value, log_pi_mean,
                                          t_start, result] {

@@ -94,7 +94,7 @@ class Sac final : public RlTrainer {
   /// the same maths as autograd up to float rounding, several times fewer ops; tests compare
   /// them with an autograd oracle)
   Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
-    return start_update_batch(batch, rewards).finish();
+    return begin_update(batch, rewards, /*defer=*/false).finish();
   }
   Metrics update_on(const TransitionBatch& batch, RewardFunction& reward) override {
     return update_batch(batch, reward.reward(batch));
@@ -104,7 +104,9 @@ class Sac final : public RlTrainer {
   /// actor's steps then run as a task on the update threads until finish(). Meanwhile the caller
   /// may read entropy_coef() but nothing else of the trainer. The same results as update_batch
   /// on any number of threads (with one, the task runs inside finish())
-  PendingUpdate start_update_batch(const TransitionBatch& batch, const at::Tensor& rewards);
+  PendingUpdate start_update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
+    return begin_update(batch, rewards, /*defer=*/true);
+  }
   PendingUpdate start_update_on(const TransitionBatch& batch, RewardFunction& reward) override {
     return start_update_batch(batch, reward.reward(batch));
   }
@@ -155,7 +157,9 @@ class Sac final : public RlTrainer {
   std::unique_ptr<Phase1> phase1_;
   std::unique_ptr<Phase1> start_phase1(const TransitionBatch& batch);
   void drop_phase1();
-  // phases 2 and 3 of an update started by start_update_batch (its pending task)
+  // the update up to phases 2 and 3, which run here (update_batch) or as a task (defer)
+  PendingUpdate begin_update(const TransitionBatch& batch, const at::Tensor& rewards, bool defer);
+  // phases 2 and 3 of an update (begin_update)
   Metrics update_phases_2_3(const Phase1& ph, const at::Tensor& y, int64_t b, double phase1_ms,
                             double alpha_loss_value, double log_pi_mean,
                             std::chrono::steady_clock::time_point t_start);
