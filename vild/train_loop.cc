@@ -327,7 +327,6 @@ struct TrainLoop::Impl : RunBody {
     time_account().add("storing", now_seconds() - t_store);
   }
 
-
   // an RL update, timed with its parts
   template <typename F>
   Metrics rl_update(F&& update) {

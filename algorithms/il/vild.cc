@@ -350,7 +350,7 @@ Metrics Vild::update(const TransitionBatch& agent, RlTrainer& trainer, int64_t t
   const int64_t n = demos_.rows(), b = common_.batch_size;
   // spec §5.2: a (q_psi, omega) pair on the first index (made ahead by prepare_next_update, or
   // now), q_step - 1 more on fresh ones
-  const FirstPair first = prepared_ ? *prepared_ : first_pair(ew);
+  const FirstPair first = prepared_ ? std::move(*prepared_) : first_pair(ew);
   prepared_.reset();
   const at::Tensor idx0 = first.idx;
   // the parts' wall times go to the run's time breakdown (summary.json "time")
