@@ -144,7 +144,9 @@ struct RunLoop::Impl {
     double eval_s = 0;             // their wall time
   };
   std::unique_ptr<PendingEval> pending;
-  BackgroundTask eval_task;  // async evaluation (after `pending`: it goes first, joining)
+  // async evaluation (after `pending`: it goes first, joining), on the cycles the update threads
+  // leave idle: it never takes a core from the loop's critical path
+  BackgroundTask eval_task{BackgroundTask::Priority::kIdle};
 
   Impl(RunConfig c, RunBody& b, RunDir r) : cfg(std::move(c)), body(b), rd(std::move(r)) {
     VILD_CHECK(cfg.eval_every >= 1, "--eval-every must be >= 1, got ", cfg.eval_every);
