@@ -15,7 +15,7 @@ namespace {
 
 // whether this process may move a thread from SCHED_IDLE back to SCHED_OTHER at nice 0: the
 // kernel asks for CAP_SYS_NICE or RLIMIT_NICE >= 20 (sched(7))
-bool may_raise_back() {
+bool check_may_raise_back() {
   rlimit lim{};
   if (getrlimit(RLIMIT_NICE, &lim) == 0 && (lim.rlim_cur == RLIM_INFINITY || lim.rlim_cur >= 20))
     return true;
@@ -30,6 +30,12 @@ bool may_raise_back() {
     }
   }
   return false;
+}
+
+// asked once per process (run() starts a thread every evaluation)
+bool may_raise_back() {
+  static const bool may = check_may_raise_back();
+  return may;
 }
 
 bool set_policy(pthread_t thread, int policy) {

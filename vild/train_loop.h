@@ -37,8 +37,9 @@ Metrics timed_reward_updates(RewardLearner& learner, RlTrainer& trainer, const T
 /// schedule (and `vild bench vild`'s): the trainer's reward-free passes (prepare_update_on)
 /// beside the learner's `k` updates, then the trainer's update on the relabelled batch
 /// (start_update_on) with the first part of the learner's next update beside it
-/// (prepare_next_update; a learner without one: update_on alone). Returns the trainer's and the learner's metrics with the batch's
-/// reward range; `times` gets reward_update and rl_update with their parts
+/// (prepare_next_update; a learner without one: update_on alone). Returns the trainer's and the
+/// learner's metrics with the batch's reward range; `times` gets reward_update and rl_update
+/// with their parts
 Metrics off_policy_reward_and_rl_update(RlTrainer& trainer, RewardLearner& learner,
                                         const TransitionBatch& batch, int k, int64_t step,
                                         TimeAccount& times);
