@@ -9,6 +9,8 @@
 #include <string>
 #include <utility>
 
+#include "vild/task_pool.h"
+
 namespace vild {
 
 namespace {
@@ -76,6 +78,7 @@ void BackgroundTask::run(std::function<void()> work, bool on_thread) {
       std::lock_guard<std::mutex> lock(priority_mutex_);
       if (!raise_requested_) idle_applied_ = set_policy(pthread_self(), SCHED_IDLE);
     }
+    const TaskPool::BackgroundScope beside;  // the pools' threads leave it their idle cycles
     try {
       work();
     } catch (...) {

@@ -9,7 +9,13 @@ namespace vild {
 
 namespace {
 
+// how long idle workers and waiting callers spin before they sleep: long enough to bridge the
+// gaps between one update's tasks, unless another thread of the process (a BackgroundTask's work,
+// the asynchronous evaluation) could use the core meanwhile
 constexpr auto kSpin = std::chrono::microseconds(300);
+constexpr auto kShortSpin = std::chrono::microseconds(30);
+
+std::atomic<int> g_background_work{0};  // BackgroundScopes alive
 
 inline void cpu_relax() {
 #if defined(__x86_64__) || defined(__i386__)
@@ -20,7 +26,7 @@ inline void cpu_relax() {
 // spins until done() or kSpin has passed; true when done() held
 template <class Done>
 bool spin_until(Done done) {
-  const auto deadline = std::chrono::steady_clock::now() + kSpin;
+  const auto deadline = std::chrono::steady_clock::now() + TaskPool::spin_time();
   for (int i = 0;; ++i) {
     if (done()) return true;
     if ((i & 63) == 63 && std::chrono::steady_clock::now() > deadline) return false;
@@ -29,6 +35,18 @@ bool spin_until(Done done) {
 }
 
 }  // namespace
+
+TaskPool::BackgroundScope::BackgroundScope() {
+  g_background_work.fetch_add(1, std::memory_order_relaxed);
+}
+
+TaskPool::BackgroundScope::~BackgroundScope() {
+  g_background_work.fetch_sub(1, std::memory_order_relaxed);
+}
+
+std::chrono::microseconds TaskPool::spin_time() {
+  return g_background_work.load(std::memory_order_relaxed) > 0 ? kShortSpin : kSpin;
+}
 
 TaskPool::TaskPool(int threads) : intra_op_threads_(at::get_num_threads()) {
   for (int i = 1; i < threads; ++i) {

@@ -5,10 +5,12 @@
 // so with no workers everything runs inline, in submission order of the waits, and the results
 // never depend on how many threads there are. Idle workers and waiting
 // callers spin for a fraction of a millisecond before they sleep: one update's tasks follow each
-// other closely, and waking a sleeping thread is slow next to them (docs/training.md).
+// other closely, and waking a sleeping thread is slow next to them; while other work of the
+// process runs beside the pool (BackgroundScope) they spin a tenth of that (docs/training.md).
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -24,6 +26,20 @@ class TaskPool {
  public:
   struct Task;
   using Handle = std::shared_ptr<Task>;
+
+  /// while one is alive (anywhere in the process), idle workers and waiting callers of every
+  /// pool spin only briefly before they sleep, leaving the cycles to the thread that holds it
+  /// (BackgroundTask's work: the asynchronous evaluation)
+  class BackgroundScope {
+   public:
+    BackgroundScope();
+    ~BackgroundScope();
+    BackgroundScope(const BackgroundScope&) = delete;
+    BackgroundScope& operator=(const BackgroundScope&) = delete;
+  };
+  /// how long an idle worker or a waiting caller spins before it sleeps: 300 us, 30 us while a
+  /// BackgroundScope is alive
+  static std::chrono::microseconds spin_time();
 
   /// `threads` counts the caller: 1 (or less) = no workers, everything runs inside wait().
   /// Workers use the creating thread's torch intra-op thread count (a new thread would otherwise

@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "vild/task_pool.h"
+
 namespace vild {
 namespace {
 
@@ -46,6 +48,30 @@ TEST(BackgroundTask, RunsOnASecondThreadOrInlineAndRethrowsInWait) {
   EXPECT_THROW(task.wait(), std::runtime_error);
   EXPECT_NO_THROW(task.wait());  // the error is reported once
   EXPECT_THROW(task.run([] { throw std::runtime_error("inline"); }, false), std::runtime_error);
+}
+
+TEST(BackgroundTask, WorkOnASecondThreadShortensThePoolsSpinUntilItEnds) {
+  using std::chrono::microseconds;
+  const microseconds normal = TaskPool::spin_time();
+  BackgroundTask task;
+  std::atomic<bool> started{false}, release{false};
+  microseconds inside{0};
+  task.run(
+      [&] {
+        inside = TaskPool::spin_time();
+        started = true;
+        while (!release) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      },
+      /*on_thread=*/true);
+  while (!started) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  EXPECT_LT(inside, normal);
+  EXPECT_EQ(TaskPool::spin_time(), inside);  // process-wide: the caller's pool threads too
+  release = true;
+  task.wait();
+  EXPECT_EQ(TaskPool::spin_time(), normal);
+  // inline work runs on the caller's thread: nothing beside the pools, the normal spin
+  task.run([&] { inside = TaskPool::spin_time(); }, /*on_thread=*/false);
+  EXPECT_EQ(inside, normal);
 }
 
 TEST(BackgroundTask, IdleRunsAtSchedIdleUntilTheCallerWaitsThenAtTheNormalPriority) {

@@ -188,5 +188,21 @@ TEST(TaskPool, CancelDropsAnUnstartedTaskAndWaitsForAStartedOne) {
   EXPECT_TRUE(finished.load());
 }
 
+TEST(TaskPool, SpinsBrieflyWhileABackgroundScopeIsAlive) {
+  using std::chrono::microseconds;
+  const microseconds normal = TaskPool::spin_time();
+  EXPECT_EQ(normal, microseconds(300));
+  {
+    const TaskPool::BackgroundScope a;
+    EXPECT_EQ(TaskPool::spin_time(), microseconds(30));
+    {
+      const TaskPool::BackgroundScope b;
+      EXPECT_EQ(TaskPool::spin_time(), microseconds(30));
+    }
+    EXPECT_EQ(TaskPool::spin_time(), microseconds(30));  // `a` is still alive
+  }
+  EXPECT_EQ(TaskPool::spin_time(), normal);
+}
+
 }  // namespace
 }  // namespace vild

@@ -99,6 +99,18 @@ void time_trainers(BenchReport& out, int threads) {
     out.set_phases("sac_update_humanoid_256", "SAC", threads, last);
     out.set("replay_sample_humanoid_256", "replay buffer sample, 256 x 376/17", threads,
             time_it([&] { buf.sample(256); }, 5, 200).median_ms);
+    // the same from a full 1M-row buffer (a Humanoid run's, 3 GB): each row a random access into
+    // memory far larger than the caches and, with small pages, the TLB's reach
+    {
+      const int64_t capacity = 1000000;
+      ReplayBuffer full(capacity, 376, 17);
+      for (int64_t r = 0; r < capacity; r += n)
+        full.add(obs.data_ptr<float>(), act.data_ptr<float>(), rew.data_ptr<float>(),
+                 next.data_ptr<float>(), flags.data(), flags.data(), nullptr,
+                 std::min(n, capacity - r));
+      out.set("replay_sample_humanoid_256_1m", "replay buffer sample, 256 x 376/17 of 1M rows",
+              threads, time_it([&] { full.sample(256); }, 20, 500).median_ms);
+    }
   }
   // one env step's action (1 x obs, stochastic)
   {
