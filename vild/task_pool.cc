@@ -23,7 +23,7 @@ inline void cpu_relax() {
 #endif
 }
 
-// spins until done() or kSpin has passed; true when done() held
+// spins until done() or spin_time() has passed; true when done() held
 template <class Done>
 bool spin_until(Done done) {
   const auto deadline = std::chrono::steady_clock::now() + TaskPool::spin_time();
