@@ -114,6 +114,33 @@ void gemm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b, b
        accumulate);
 }
 
+void gemm_raw(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, bool ta, const float* b,
+              int64_t ldb, bool tb, float* c, int64_t ldc, bool accumulate) {
+  if (m == 0 || n == 0) return;
+  if (k == 0) {
+    if (!accumulate)
+      for (int64_t i = 0; i < m; ++i) std::fill(c + i * ldc, c + i * ldc + n, 0.0f);
+    return;
+  }
+  const Selected& s = selected();
+  if (s.fn != nullptr) {
+    s.fn(m, n, k, a, lda, ta, b, ldb, tb, c, ldc, accumulate);
+    return;
+  }
+  // torch's at::mm on views of the buffers
+  const auto view = [](const float* p, int64_t rows, int64_t cols, int64_t ld, bool trans) {
+    at::Tensor t = at::from_blob(const_cast<float*>(p), {trans ? cols : rows, trans ? rows : cols},
+                                 {ld, 1}, at::kFloat);
+    return trans ? t.t() : t;
+  };
+  at::Tensor out = at::from_blob(c, {m, n}, {ldc, 1}, at::kFloat);
+  if (accumulate) {
+    out.addmm_(view(a, m, k, lda, ta), view(b, k, n, ldb, tb));
+  } else {
+    at::mm_out(out, view(a, m, k, lda, ta), view(b, k, n, ldb, tb));
+  }
+}
+
 at::Tensor mm(const at::Tensor& a, const at::Tensor& b) {
   at::Tensor out = at::empty({a.size(0), b.size(1)}, a.options());
   gemm_out(out, a, b);

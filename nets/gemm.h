@@ -12,6 +12,7 @@
 
 #include <ATen/core/Tensor.h>
 
+#include <cstdint>
 #include <string>
 
 namespace vild::nets {
@@ -21,6 +22,12 @@ namespace vild::nets {
 /// stride (else the product goes through a temporary).
 void gemm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b,
               bool accumulate = false);
+/// c = a b (accumulate: c += a b) on raw float buffers, each matrix with unit stride along its
+/// rows: a [m, k] with leading dimension lda (ta: a is stored as its transpose [k, m]), b [k, n]
+/// likewise (tb), c [m, n] row-major with leading dimension ldc. The kernel of gemm_out, for
+/// callers that multiply many sub-blocks of one buffer (no tensor per block)
+void gemm_raw(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, bool ta, const float* b,
+              int64_t ldb, bool tb, float* c, int64_t ldc, bool accumulate);
 /// a b as a new contiguous tensor
 at::Tensor mm(const at::Tensor& a, const at::Tensor& b);
 /// bias + a b with bias [n] added to every row (at::addmm(bias, a, b))

@@ -17,6 +17,14 @@ at::Tensor product(const at::Tensor& a, const at::Tensor& b);
 /// x w^T + bias (at::linear) with one autograd node; bias may be undefined; x [B, in], or any
 /// leading dimensions [..., in] as at::linear takes
 at::Tensor linear(const at::Tensor& x, const at::Tensor& weight, const at::Tensor& bias);
+/// Row i through head ids[i] of `heads` Linear layers stacked in one: weight [heads * d, in],
+/// bias [heads * d] (rows [k d, (k + 1) d) are head k); x [B, in], ids [B] int64 in [0, heads)
+/// -> [B, d]. The values of linear(x, weight, bias) viewed [B, heads, d] and gathered at ids,
+/// without computing the heads a row does not use: the rows are grouped by head and each group
+/// multiplies its own head (forward and backward, one autograd node). Its backward is
+/// differentiable again through the gathered form (nets::linear on the scattered gradient).
+at::Tensor selected_linear(const at::Tensor& x, const at::Tensor& ids, const at::Tensor& weight,
+                           const at::Tensor& bias, int64_t heads);
 /// linear() on a torch::nn::Linear's parameters
 at::Tensor linear(const at::Tensor& x, const torch::nn::Linear& layer);
 

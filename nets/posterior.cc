@@ -8,14 +8,6 @@
 
 namespace vild::nets {
 
-namespace {
-// rows of x [B, K * d] reshaped to [B, K, d], row i's block ids[i] -> [B, d]
-at::Tensor gather_heads(const at::Tensor& x, const at::Tensor& ids, int64_t k, int64_t d) {
-  const at::Tensor idx = ids.view({-1, 1, 1}).expand({ids.size(0), 1, d});
-  return x.view({-1, k, d}).gather(1, idx).squeeze(1);
-}
-}  // namespace
-
 PosteriorImpl::PosteriorImpl(const PosteriorOptions& o) : options_(o) {
   VILD_CHECK(o.obs_dim() > 0 && o.act_dim() > 0 && o.num_demonstrators() > 0,
              "posterior: dims and the number of demonstrators must be positive, got obs_dim ",
@@ -46,9 +38,11 @@ GaussianParams PosteriorImpl::forward(const at::Tensor& obs, const at::Tensor& u
              "], ids [B]; got ", obs.sizes(), ", ", u.sizes(), ", ", ids.sizes());
   const at::Tensor h = trunk_->forward(at::cat({obs, u}, 1));
   GaussianParams p;
-  p.mean = fast_tanh(gather_heads(linear(h, mean_heads_), ids, k, d));
+  // each row through its demonstrator's heads only (the reference evaluates all K, then gathers)
+  p.mean = fast_tanh(selected_linear(h, ids, mean_heads_->weight, mean_heads_->bias, k));
   if (options_.std_mode() == StdMode::kStateDependent) {
-    p.log_std = at::clamp(gather_heads(linear(h, log_std_heads_), ids, k, d), kLogStdMin, kLogStdMax);
+    p.log_std = at::clamp(selected_linear(h, ids, log_std_heads_->weight, log_std_heads_->bias, k),
+                          kLogStdMin, kLogStdMax);
   } else {
     p.log_std = at::clamp(log_std_.index_select(0, ids), kLogStdMin, kLogStdMax);
   }

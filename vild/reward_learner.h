@@ -36,7 +36,9 @@ class RewardLearner {
   virtual Metrics update(const TransitionBatch& agent, RlTrainer& trainer, int64_t total_step) = 0;
   /// optional, off-policy: the first part of the next update(), one that reads neither its
   /// agent batch nor the RL trainer (but its entropy_coef()) and changes nothing the trainer's
-  /// update reads (VILD: the first q_psi and omega steps). The train loop calls it while the
+  /// update reads, reward_function() included, which the trainer may call on its update
+  /// threads meanwhile (VILD: the first q_psi and omega steps, which leave the reward net as it
+  /// is and only read it). The train loop calls it while the
   /// trainer's update of the last batch runs (RlTrainer::start_update_on); the next update()
   /// then goes on from there. Bit for bit the results of update() alone, and a checkpoint taken
   /// in between keeps the prepared part (save/load).

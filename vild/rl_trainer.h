@@ -84,7 +84,8 @@ class RlTrainer {
 
   /// off-policy: update_on(batch, reward) in two parts. The first runs here and ends with the
   /// trainer's entropy_coef() at its new value; the rest may run on the update threads until
-  /// the returned PendingUpdate's finish(). Meanwhile the caller may read entropy_coef() but
+  /// the returned PendingUpdate's finish() (SAC: the relabelling with `reward` too, so batch
+  /// and reward must outlive it). Meanwhile the caller may read entropy_coef() but
   /// nothing else of the trainer, and must change nothing the update reads: the train loop runs
   /// the reward learner's next steps that need only the temperature there
   /// (RewardLearner::prepare_next_update). The results are update_on's. The default runs all

@@ -235,13 +235,16 @@ void Sac::prepare_update_on(const TransitionBatch& batch) {
 // summed in order) || the target critic's soft update. Deferred (start_update_batch), phases 2
 // and 3 are one task on the pool, which the returned PendingUpdate waits for: a reward learner's
 // next steps that read only the temperature run beside it (RlTrainer::start_update_on).
-PendingUpdate Sac::begin_update(const TransitionBatch& batch, const at::Tensor& rewards,
-                                bool defer) {
+PendingUpdate Sac::begin_update(const TransitionBatch& batch, RewardFunction* reward,
+                                const at::Tensor& rewards, bool defer) {
   c10::NoGradGuard no_grad;
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
   const int64_t b = batch.size();
-  const at::Tensor r = check_rewards(rewards, b, "Sac::update");
+  VILD_CHECK(reward == nullptr || defer, "Sac::begin_update: a reward function only with defer");
+  // rewards given: checked before anything changes
+  const at::Tensor r_given =
+      reward == nullptr ? check_rewards(rewards, b, "Sac::update") : at::Tensor();
   // phase 1 as prepared for this batch, else now
   if (!phase1_ || !phase1_->batch.obs.is_same(batch.obs) ||
       !phase1_->batch.act.is_same(batch.act) || !phase1_->batch.next_obs.is_same(batch.next_obs)) {
@@ -256,10 +259,14 @@ PendingUpdate Sac::begin_update(const TransitionBatch& batch, const at::Tensor& 
       config_.bootstrap_truncated ? batch.terminated : at::max(batch.terminated, batch.truncated);
   const at::Tensor mask = 1.0 - done;
   const int64_t k = ph->k;
-  auto rep = [k](const at::Tensor& t) { return k == 1 ? t : at::cat({t, t}, 0); };
-  // ---- phase 1's end: the critic target with the rewards ----
-  const at::Tensor y = sac_critic_target(rep(r), rep(mask), ph->qt1, ph->qt2, ph->next_log_prob,
-                                         ph->alpha, config_.gamma);
+  // phase 1's end: the critic target with the rewards (it reads phase 1's alpha, not the
+  // temperature step's below)
+  const double gamma = config_.gamma;
+  auto target = [ph, mask, k, gamma](const at::Tensor& r) {
+    auto rep = [k](const at::Tensor& t) { return k == 1 ? t : at::cat({t, t}, 0); };
+    return sac_critic_target(rep(r), rep(mask), ph->qt1, ph->qt2, ph->next_log_prob, ph->alpha,
+                             gamma);
+  };
   // temperature: d/dlog alpha of -mean(log alpha (log pi + target)) = -mean(log pi + target)
   const double log_pi_mean = ph->pi.log_prob.mean().item<double>();
   double alpha_loss_value = 0.0;
@@ -272,14 +279,20 @@ PendingUpdate Sac::begin_update(const TransitionBatch& batch, const at::Tensor& 
   const double phase1_ms =
       std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
   if (!defer) {  // no task: the caller waits for the end at once (update_batch)
-    const Metrics m =
-        update_phases_2_3(*ph, y, b, phase1_ms, alpha_loss_value, log_pi_mean, t_start);
+    const Metrics m = update_phases_2_3(*ph, target(r_given), b, phase1_ms, alpha_loss_value,
+                                        log_pi_mean, t_start);
     return PendingUpdate([m] { return m; });
   }
   auto result = std::make_shared<Metrics>();
-  TaskPool::Handle rest = pool_->submit([this, ph, y, b, phase1_ms, alpha_loss_value, log_pi_mean,
-                                         t_start, result] {
-    *result = update_phases_2_3(*ph, y, b, phase1_ms, alpha_loss_value, log_pi_mean, t_start);
+  // the rewards' relabelling (the reward net's forward pass) and the target in the task too: the
+  // caller's thread is free for the reward learner's next steps once the temperature is stepped
+  TaskPool::Handle rest = pool_->submit([this, ph, reward, r_given, target, &batch, b, phase1_ms,
+                                         alpha_loss_value, log_pi_mean, t_start, result] {
+    c10::NoGradGuard no_grad_here;
+    const at::Tensor r =
+        reward != nullptr ? check_rewards(reward->reward(batch), b, "Sac::update") : r_given;
+    *result =
+        update_phases_2_3(*ph, target(r), b, phase1_ms, alpha_loss_value, log_pi_mean, t_start);
   });
   return PendingUpdate([this, rest, result] {
     pool_->wait(rest);

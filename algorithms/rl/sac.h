@@ -94,7 +94,7 @@ class Sac final : public RlTrainer {
   /// the same maths as autograd up to float rounding, several times fewer ops; tests compare
   /// them with an autograd oracle)
   Metrics update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
-    return begin_update(batch, rewards, /*defer=*/false).finish();
+    return begin_update(batch, nullptr, rewards, /*defer=*/false).finish();
   }
   Metrics update_on(const TransitionBatch& batch, RewardFunction& reward) override {
     return update_batch(batch, reward.reward(batch));
@@ -105,10 +105,13 @@ class Sac final : public RlTrainer {
   /// may read entropy_coef() but nothing else of the trainer. The same results as update_batch
   /// on any number of threads (with one, the task runs inside finish())
   PendingUpdate start_update_batch(const TransitionBatch& batch, const at::Tensor& rewards) {
-    return begin_update(batch, rewards, /*defer=*/true);
+    return begin_update(batch, nullptr, rewards, /*defer=*/true);
   }
+  /// start_update_batch with the rewards relabelled inside the task, on the update threads
+  /// (reward.reward(batch) and the critic target are not needed before the critics' step):
+  /// batch and reward must stay alive and unchanged until finish()
   PendingUpdate start_update_on(const TransitionBatch& batch, RewardFunction& reward) override {
-    return start_update_batch(batch, reward.reward(batch));
+    return begin_update(batch, &reward, at::Tensor(), /*defer=*/true);
   }
   /// draws the update's noise and starts phase 1 of update_batch (the target's, the critics'
   /// and the actor's forward passes, none of which needs the rewards) as one task on the update
@@ -157,8 +160,10 @@ class Sac final : public RlTrainer {
   std::unique_ptr<Phase1> phase1_;
   std::unique_ptr<Phase1> start_phase1(const TransitionBatch& batch);
   void drop_phase1();
-  // the update up to phases 2 and 3, which run here (update_batch) or as a task (defer)
-  PendingUpdate begin_update(const TransitionBatch& batch, const at::Tensor& rewards, bool defer);
+  // the update up to phases 2 and 3, which run here (update_batch) or as a task (defer); the
+  // rewards given, or (reward set, defer) relabelled by `reward` at the start of the task
+  PendingUpdate begin_update(const TransitionBatch& batch, RewardFunction* reward,
+                             const at::Tensor& rewards, bool defer);
   // phases 2 and 3 of an update (begin_update)
   Metrics update_phases_2_3(const Phase1& ph, const at::Tensor& y, int64_t b, double phase1_ms,
                             double alpha_loss_value, double log_pi_mean,

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <torch/autograd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <tuple>
@@ -67,6 +68,16 @@ Derivs derivs(Lin lin, const at::Tensor& x, const at::Tensor& w, const at::Tenso
   return d;
 }
 
+void expect_derivs_close(const Derivs& got, const Derivs& want, const std::string& what) {
+  expect_close(got.y, want.y, what + " value", 1e-4);
+  expect_close(got.gx, want.gx, what + " d/dx");
+  expect_close(got.gw, want.gw, what + " d/dW");
+  expect_close(got.gb, want.gb, what + " d/db");
+  expect_close(got.ggx, want.ggx, what + " penalty d/dx");
+  expect_close(got.ggw, want.ggw, what + " penalty d/dW");
+  expect_close(got.ggb, want.ggb, what + " penalty d/db");
+}
+
 TEST(Linear, MatchesTorchUpToSecondDerivativesForEveryLayoutAndActivation) {
   at::manual_seed(3);
   const std::vector<std::tuple<int64_t, int64_t, int64_t>> shapes = {
@@ -87,13 +98,7 @@ TEST(Linear, MatchesTorchUpToSecondDerivativesForEveryLayoutAndActivation) {
           const Derivs want = derivs([](const at::Tensor& x_, const at::Tensor& w_,
                                         const at::Tensor& b_) { return at::linear(x_, w_, b_); },
                                      x, w, b, proj, a);
-          expect_close(got.y, want.y, what + " value", 1e-4);
-          expect_close(got.gx, want.gx, what + " d/dx");
-          expect_close(got.gw, want.gw, what + " d/dW");
-          expect_close(got.gb, want.gb, what + " d/db");
-          expect_close(got.ggx, want.ggx, what + " penalty d/dx");
-          expect_close(got.ggw, want.ggw, what + " penalty d/dW");
-          expect_close(got.ggb, want.ggb, what + " penalty d/db");
+          expect_derivs_close(got, want, what);
         }
       }
     }
@@ -177,6 +182,80 @@ TEST(Linear, MlpGraphMatchesTorchsForwardGradientAndPenalty) {
     for (size_t i = 0; i < got.size(); ++i)
       expect_close(got[i], want[i], to_string(a) + " #" + std::to_string(i), 1e-4);
   }
+}
+
+// the reference's form of the posterior's heads: every head on every row, then row i's gathered
+at::Tensor all_heads_gathered(const at::Tensor& x, const at::Tensor& ids, const at::Tensor& w,
+                              const at::Tensor& b, int64_t heads) {
+  const int64_t d = w.size(0) / heads;
+  const at::Tensor all = at::linear(x, w, b).view({-1, heads, d});
+  return all.gather(1, ids.view({-1, 1, 1}).expand({ids.size(0), 1, d})).squeeze(1);
+}
+
+TEST(SelectedLinear, MatchesEveryHeadGatheredUpToSecondDerivatives) {
+  at::manual_seed(8);
+  struct Shape {
+    int64_t rows, in, heads, d;
+  };
+  // one row; heads left without rows (ids drawn from the first two of five); every head; one
+  // head only; the Humanoid posterior's 376+17 -> 100 trunk's heads
+  for (const Shape& sh : std::vector<Shape>{
+           {1, 1, 1, 1}, {9, 23, 5, 2}, {256, 100, 10, 17}, {40, 100, 3, 6}, {64, 100, 7, 17}}) {
+    for (int id_mode = 0; id_mode < 3; ++id_mode) {
+      const int64_t hi = id_mode == 0   ? sh.heads
+                         : id_mode == 1 ? std::min<int64_t>(2, sh.heads)
+                                        : 1;
+      const at::Tensor ids =
+          at::randint(0, hi, {sh.rows}, at::kLong) + (id_mode == 2 ? sh.heads - 1 : 0);
+      for (int xl = 0; xl < 3; ++xl) {
+        const std::string what = std::to_string(sh.rows) + "x" + std::to_string(sh.in) + " -> " +
+                                 std::to_string(sh.heads) + " heads of " + std::to_string(sh.d) +
+                                 ", ids " + std::to_string(id_mode) + ", layout " +
+                                 std::to_string(xl);
+        const at::Tensor x = leaf(sh.rows, sh.in, xl), w = leaf(sh.heads * sh.d, sh.in, 0);
+        const at::Tensor b = at::randn({sh.heads * sh.d}).requires_grad_(true);
+        const at::Tensor proj = at::randn({sh.rows, sh.d});
+        const int64_t k = sh.heads;
+        const Derivs got =
+            derivs([&](const at::Tensor& x_, const at::Tensor& w_,
+                       const at::Tensor& b_) { return selected_linear(x_, ids, w_, b_, k); },
+                   x, w, b, proj, Activation::kTanh);
+        const Derivs want =
+            derivs([&](const at::Tensor& x_, const at::Tensor& w_,
+                       const at::Tensor& b_) { return all_heads_gathered(x_, ids, w_, b_, k); },
+                   x, w, b, proj, Activation::kTanh);
+        expect_derivs_close(got, want, what);
+        // a plain backward (no create_graph) takes the grouped products
+        const auto plain = grad({(tanh(selected_linear(x, ids, w, b, k)) * proj).sum()}, {x, w, b});
+        expect_close(plain[0], want.gx, what + " plain d/dx");
+        expect_close(plain[1], want.gw, what + " plain d/dW");
+        expect_close(plain[2], want.gb, what + " plain d/db");
+      }
+    }
+  }
+}
+
+TEST(SelectedLinear, WithoutGradItIsTheSameValuesAndBadIdsAreRefused) {
+  at::manual_seed(9);
+  const at::Tensor x = at::randn({30, 12}), w = at::randn({4 * 3, 12}), b = at::randn({4 * 3});
+  const at::Tensor ids = at::randint(0, 4, {30}, at::kLong);
+  {
+    at::NoGradGuard no_grad;
+    const at::Tensor y = selected_linear(x, ids, w.requires_grad_(true), b, 4);
+    EXPECT_FALSE(y.requires_grad());
+    expect_close(y, all_heads_gathered(x, ids, w, b, 4), "no grad");
+  }
+  {
+    ExactTorchOpsGuard exact;
+    EXPECT_TRUE(at::equal(selected_linear(x, ids, w, b, 4), all_heads_gathered(x, ids, w, b, 4)));
+  }
+  at::Tensor bad = ids.clone();
+  bad[7] = 4;
+  EXPECT_THROW(selected_linear(x, bad, w, b, 4), Error);
+  bad[7] = -1;
+  EXPECT_THROW(selected_linear(x, bad, w, b, 4), Error);
+  EXPECT_THROW(selected_linear(x, ids, w, b, 5), Error);               // 12 rows are not 5 heads
+  EXPECT_THROW(selected_linear(x, ids.to(at::kInt), w, b, 4), Error);  // ids must be int64
 }
 
 }  // namespace

@@ -125,6 +125,12 @@ INSTANTIATE_TEST_SUITE_P(V1, OldRunResumes,
 // Same algorithm, other draws of a 1e-8 noise: vild_is' last evaluation -1806.1086 -> -1804.1595,
 // vild_sac's -1441.5021 -> -1450.2699; with --vild.noise-t 0 this build and the one before give
 // the same bytes.
+// Re-recorded (2026-12-25, later): vild_is, vild_nois, vild_sac here and the expected.csv of
+// trpo_vild and bcd, when the posterior's rows went through their own demonstrator's heads only
+// (nets::selected_linear) instead of every head and a gather. Same values, other rounding: they
+// first differ in the 6th-7th significant digit (vild_is' evaluation at step 1000 -1102.2237 ->
+// -1102.224), vild_is' last evaluation -1804.1595 -> -1804.6197, vild_sac's -1450.2699 ->
+// -1452.9462, bcd's s.e. 4.6162199 -> 4.616222.
 class OldRunReproduces : public ::testing::TestWithParam<Case> {};
 
 std::string with_demos(std::string command) {
