@@ -1,5 +1,8 @@
 #include "envs/thread_pool.h"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
@@ -49,7 +52,8 @@ inline uint64_t make_ticket(uint32_t gen, int count) {
 }
 }  // namespace
 
-ThreadPool::ThreadPool(int num_threads) : num_threads_(num_threads) {
+ThreadPool::ThreadPool(int num_threads)
+    : num_threads_(num_threads), policy_(sched_getscheduler(0)) {
   if (num_threads < 1)
     throw std::invalid_argument("ThreadPool: num_threads must be >= 1, got " +
                                 std::to_string(num_threads) + " (set --threads)");
@@ -98,6 +102,7 @@ void ThreadPool::worker_loop() {
   // generation 0 is the constructor's: a worker that starts after the first run() was published
   // must still take part in it
   uint32_t seen = 0;
+  int policy = sched_getscheduler(0);  // this worker's, inherited from the constructing thread
   for (;;) {
     // wait for a new generation: spin first, then sleep
     bool got = false;
@@ -117,6 +122,15 @@ void ThreadPool::worker_loop() {
       if (stop_) return;
     }
     seen = gen_of(ticket_.load(std::memory_order_acquire));
+    // the caller's policy, stored before the generation was published
+    const int want = policy_.load(std::memory_order_relaxed);
+    if (want >= 0 && want != policy) {
+      sched_param param{};
+      // (back up from SCHED_IDLE needs CAP_SYS_NICE or RLIMIT_NICE, as the caller's raise did;
+      // when refused the worker stays as it is until the caller's policy changes again)
+      pthread_setschedparam(pthread_self(), want, &param);
+      policy = want;
+    }
     run_tasks(seen);
   }
 }
@@ -205,6 +219,7 @@ void ThreadPool::run_parallel(int num_tasks, const std::function<void(int)>& fn)
   done_.store(0, std::memory_order_relaxed);
   error_task_ = -1;
   error_ = nullptr;
+  policy_.store(sched_getscheduler(0), std::memory_order_relaxed);  // the workers follow it
   {
     // under the lock, so a worker cannot miss the change between its check and its wait (run()
     // sends 1-thread pools to run_serial)

@@ -25,6 +25,10 @@ namespace vild::envs {
 /// measures again (on the caller alone, the workers sleep and leave the cores to other
 /// processes). The exception of the lowest failing task is rethrown on the caller's thread after every task has finished. Tasks
 /// must not wait for each other (a 1-thread pool, or runs on the caller alone, never finish).
+/// The workers run each run()'s tasks at the caller's scheduling policy (SCHED_OTHER, SCHED_IDLE,
+/// ...; Linux): a pool stepped by a thread at SCHED_IDLE (the asynchronous evaluation beside the
+/// training threads) takes only the cycles others leave idle, on all its threads, and all its
+/// threads run at the normal priority again once the caller does.
 class ThreadPool {
  public:
   explicit ThreadPool(int num_threads);
@@ -57,6 +61,7 @@ class ThreadPool {
   std::atomic<int> done_{0};  // tasks finished in the current generation
   std::atomic<const std::function<void(int)>*> fn_{nullptr};
   std::atomic<bool> caller_sleeping_{false};
+  std::atomic<int> policy_;  // the caller's scheduling policy at its last parallel run
   int error_task_ = -1;  // under mutex_
   // the caller's alone (run() is called from one thread at a time): which way runs are going
   enum class Phase { kMeasureThreads, kMeasureCaller, kExploit };

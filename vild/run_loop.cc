@@ -156,7 +156,9 @@ struct RunLoop::Impl {
     async_eval = cfg.async_eval == 1 || (cfg.async_eval < 0 && cfg.threads >= 2);
     envs::EnvPoolOptions eo;
     eo.num_envs = cfg.eval_episodes;
-    eo.num_threads = async_eval ? 1 : cfg.threads;  // the evaluation thread steps its envs itself
+    // the asynchronous evaluation's pool threads run at its thread's SCHED_IDLE while the loop
+    // trains, and on both cores once the loop waits for it (envs::ThreadPool)
+    eo.num_threads = cfg.threads;
     eo.seed = derive_seed(cfg.seed, "eval-envs");
     eval_pool = std::make_unique<envs::EnvPool>(cfg.env_id, eo);
     scaler = std::make_unique<ActionScaler>(eval_pool->spec());

@@ -1,6 +1,8 @@
 // envs::ThreadPool claims tasks dynamically: a thread that is busy (or not scheduled) holds no
 // task hostage, every task runs exactly once per run(), and exceptions are the lowest task's
 #include <gtest/gtest.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <atomic>
 #include <chrono>
@@ -103,6 +105,50 @@ TEST(ThreadPoolClaims, EveryTaskOnceAcrossManyShortRuns) {
       }
     }
   }
+}
+
+// runs of 8 tasks of 1 ms on `tp` from the calling thread until a worker has taken some (at most
+// 32: the pool's first runs go on its threads), returning the policies the workers' tasks saw
+std::vector<int> worker_policies(ThreadPool& tp) {
+  const auto caller = std::this_thread::get_id();
+  std::vector<int> seen(8, -2);
+  std::vector<int> out;
+  for (int rep = 0; rep < 32 && out.empty(); ++rep) {
+    tp.run(8, [&](int t) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      seen[static_cast<size_t>(t)] =
+          std::this_thread::get_id() == caller ? -2 : sched_getscheduler(0);
+    });
+    for (int p : seen)
+      if (p != -2) out.push_back(p);
+  }
+  return out;
+}
+
+bool set_own_policy(int policy) {
+  sched_param param{};
+  return pthread_setschedparam(pthread_self(), policy, &param) == 0;
+}
+
+TEST(ThreadPoolClaims, WorkersRunAtTheCallersSchedulingPolicy) {
+  // the pool and its worker start at the normal priority; a caller at SCHED_IDLE (the
+  // asynchronous evaluation) has its tasks run at SCHED_IDLE on the worker too, and at the normal
+  // priority again once it is raised back
+  ThreadPool tp(2);
+  std::vector<int> lowered, raised;
+  bool could_raise = false;
+  std::thread caller([&] {
+    if (!set_own_policy(SCHED_IDLE)) return;
+    lowered = worker_policies(tp);
+    could_raise = set_own_policy(SCHED_OTHER);
+    if (could_raise) raised = worker_policies(tp);
+  });
+  caller.join();
+  ASSERT_FALSE(lowered.empty()) << "no worker took a task (or SCHED_IDLE was refused)";
+  for (int p : lowered) EXPECT_EQ(p, SCHED_IDLE) << "a worker's task ran at another policy";
+  if (!could_raise) GTEST_SKIP() << "this process may not raise a thread from SCHED_IDLE";
+  ASSERT_FALSE(raised.empty()) << "no worker took a task after the raise";
+  for (int p : raised) EXPECT_EQ(p, SCHED_OTHER) << "a worker stayed at SCHED_IDLE";
 }
 
 }  // namespace
