@@ -136,15 +136,17 @@ TEST(ThreadPoolClaims, WorkersRunAtTheCallersSchedulingPolicy) {
   // priority again once it is raised back
   ThreadPool tp(2);
   std::vector<int> lowered, raised;
-  bool could_raise = false;
+  bool could_lower = false, could_raise = false;
   std::thread caller([&] {
-    if (!set_own_policy(SCHED_IDLE)) return;
+    could_lower = set_own_policy(SCHED_IDLE);
+    if (!could_lower) return;
     lowered = worker_policies(tp);
     could_raise = set_own_policy(SCHED_OTHER);
     if (could_raise) raised = worker_policies(tp);
   });
   caller.join();
-  ASSERT_FALSE(lowered.empty()) << "no worker took a task (or SCHED_IDLE was refused)";
+  if (!could_lower) GTEST_SKIP() << "this process may not move a thread to SCHED_IDLE";
+  ASSERT_FALSE(lowered.empty()) << "no worker took a task";
   for (int p : lowered) EXPECT_EQ(p, SCHED_IDLE) << "a worker's task ran at another policy";
   if (!could_raise) GTEST_SKIP() << "this process may not raise a thread from SCHED_IDLE";
   ASSERT_FALSE(raised.empty()) << "no worker took a task after the raise";
