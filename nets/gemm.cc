@@ -106,12 +106,8 @@ void gemm_out(const at::Tensor& out, const at::Tensor& a, const at::Tensor& b, b
     }
     return;
   }
-  if (k == 0) {
-    if (!accumulate) out.zero_();
-    return;
-  }
-  s.fn(m, n, k, va.p, va.ld, va.trans, vb.p, vb.ld, vb.trans, out.data_ptr<float>(), vc.ld,
-       accumulate);
+  gemm_raw(m, n, k, va.p, va.ld, va.trans, vb.p, vb.ld, vb.trans, out.data_ptr<float>(), vc.ld,
+           accumulate);
 }
 
 void gemm_raw(int64_t m, int64_t n, int64_t k, const float* a, int64_t lda, bool ta, const float* b,
